@@ -1,0 +1,91 @@
+cmake_minimum_required(VERSION 3.25)
+project(smlc VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Sliding-mode based learning control for repetitive disturbances in servo systems")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SMLC_WERROR "Treat warnings as errors" ON)
+option(SMLC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SMLC_NATIVE "Tune for the build machine (-march=native); the result may not run elsewhere" OFF)
+option(SMLC_BUILD_TESTS "Build the tests" ON)
+option(SMLC_BUILD_BENCH "Build the benchmarks" ON)
+option(SMLC_BUILD_EXAMPLES "Build the examples" ON)
+
+include(GNUInstallDirs)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(SmlcDependencies)
+
+# Flags for our own code only (dependencies' headers are included as SYSTEM by their targets).
+add_library(smlc_warnings INTERFACE)
+target_compile_options(smlc_warnings INTERFACE -Wall -Wextra -Wpedantic -ffp-contract=off
+                       $<$<BOOL:${SMLC_WERROR}>:-Werror> $<$<BOOL:${SMLC_NATIVE}>:-march=native>)
+if(SMLC_SANITIZE)
+  target_compile_options(smlc_warnings INTERFACE -fsanitize=address,undefined
+                         -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(smlc_warnings INTERFACE -fsanitize=address,undefined)
+  target_compile_definitions(smlc_warnings INTERFACE SMLC_SANITIZE=1)
+endif()
+
+# Put the tool at the top of the build tree: build/smlc.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# --- The real-time kernel: header only, the standard library and Eigen headers, nothing else.
+add_library(smlc_kernel INTERFACE)
+add_library(smlc::kernel ALIAS smlc_kernel)
+target_include_directories(smlc_kernel INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(smlc_kernel INTERFACE Eigen3::Eigen)
+target_compile_features(smlc_kernel INTERFACE cxx_std_20)
+
+# --- The main library: every src/<layer>/*.cpp.
+file(GLOB_RECURSE SMLC_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(smlc_lib ${SMLC_SOURCES})
+add_library(smlc::smlc ALIAS smlc_lib)
+set_target_properties(smlc_lib PROPERTIES OUTPUT_NAME smlc EXPORT_NAME smlc)
+target_link_libraries(smlc_lib PUBLIC smlc_kernel Eigen3::Eigen
+                      PRIVATE $<BUILD_INTERFACE:smlc_warnings> nlohmann_json::nlohmann_json
+                              tomlplusplus::tomlplusplus Spectra::Spectra PkgConfig::MATIO)
+target_compile_definitions(smlc_lib PRIVATE SMLC_VERSION="${PROJECT_VERSION}")
+find_package(Threads REQUIRED)
+target_link_libraries(smlc_lib PUBLIC Threads::Threads)
+
+# --- The command-line tool.
+file(GLOB SMLC_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/smlc/*.cpp)
+add_executable(smlc_cli ${SMLC_APP_SOURCES})
+set_target_properties(smlc_cli PROPERTIES OUTPUT_NAME smlc)
+target_link_libraries(smlc_cli PRIVATE smlc_lib smlc_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(smlc_cli PRIVATE SMLC_VERSION="${PROJECT_VERSION}"
+                           SMLC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+if(SMLC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SMLC_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(SMLC_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+# --- Install: headers, libraries, tool, package config (find_package(smlc)).
+install(DIRECTORY include/smlc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS smlc_kernel smlc_lib EXPORT smlcTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS smlc_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/smlc/scenarios)
+install(FILES scripts/plot.py DESTINATION ${CMAKE_INSTALL_DATADIR}/smlc OPTIONAL)
+install(EXPORT smlcTargets NAMESPACE smlc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smlc)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/smlcConfig.cmake.in ${CMAKE_BINARY_DIR}/smlcConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smlc)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/smlcConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/smlcConfig.cmake ${CMAKE_BINARY_DIR}/smlcConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smlc)

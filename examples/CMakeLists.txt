@@ -1,0 +1,11 @@
+# Numbered examples; each is also a test (label examples) so CI runs them.
+file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src ${sources})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(example_${name} ${src})
+  target_link_libraries(example_${name} PRIVATE smlc_lib smlc_warnings)
+  if(SMLC_BUILD_TESTS)
+    add_test(NAME example_${name} COMMAND example_${name})
+    set_tests_properties(example_${name} PROPERTIES LABELS examples)
+  endif()
+endforeach()

@@ -1,0 +1,347 @@
+#pragma once
+/// The sliding-mode based learning controller (SMLC) of the paper, Section 2, as a real-time
+/// kernel for an n-degree-of-freedom system with diagonal gains (n = 1: the VCM).
+///
+///   Eq. (8)       s = de/dt + Lambda e + Gamma integral(e)
+///   Eq. (10)      u = w~ - K s - Q sgn(s)
+///   Eq. (11)-(12) w~(t) = sum_i c_i z_i(t),  z_i(t) = integral Ker(t,tau) Phi_i(tau) dtau
+///   Eq. (13)      dc_i/dt = -K_L z_i(t) s(t)          (our reading, DESIGN.md section 2)
+///
+/// Discrete time (DESIGN.md section 2): w~[k] from the coefficients before their update, then
+/// c_i <- c_i - K_L dt z_i(t_k - lead dt) s[k]; the phase comes from the integer sample count
+/// (PhaseClock). A step touches only the shape functions in the kernel window: its cost depends
+/// on sp/h, not on N.
+///
+/// Options (all off by default, so that the default is the paper's law): boundary layer
+/// sat(s/phi), phase lead, leakage, actuator limit (integral and learning frozen while
+/// saturated), run-time period change with the coefficients carried over.
+///
+/// init() may allocate; step() never allocates, never throws, and runs in constant time.
+/// The library's make_smlc() validates a configuration and throws with every problem named;
+/// init() only returns a status code, so the kernel builds with -fno-exceptions.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "smlc/kernel/basis.hpp"
+#include "smlc/kernel/lanes.hpp"
+#include "smlc/kernel/phase_clock.hpp"
+#include "smlc/kernel/sliding_surface.hpp"
+#include "smlc/kernel/status.hpp"
+
+namespace smlc {
+
+/// Gains and options of the SMLC. Units: e in um, u in A, t in s.
+struct SmlcConfig {
+  double K = 0.0;       ///< K in Eq. (10), A/(um/s)
+  double Lambda = 0.0;  ///< Lambda in Eq. (8), 1/s
+  double Gamma = 0.0;   ///< Gamma in Eq. (8), 1/s^2
+  double Q = 0.0;       ///< Q in Eq. (10), A (switching gain)
+  double KL = 0.0;      ///< K_L in Eq. (13), A/um (learning gain; 0 = no learning)
+  int N = 0;            ///< number of independent shape functions on the period (Eq. 14)
+  double period_s = 0;  ///< T, the learning period the controller assumes (key period_s)
+  double sp_s = 0.0;    ///< kernel span sp of Fig. 4, s; 0 = Dirac kernel (z_i = Phi_i)
+  KernelNormalization kernel_normalization = KernelNormalization::kUnitArea;
+  int lead_samples = 0;           ///< phase lead of the update, samples (0 = the paper's law)
+  double boundary_layer = 0.0;    ///< phi of sat(s/phi), um/s (0 = sgn(s), the paper's law)
+  double leakage_per_s = 0.0;     ///< sigma: each coefficient decays at this mean rate, 1/s
+  double u_limit_a = 0.0;         ///< actuator limit |u| <= u_limit_a, A (0 = none)
+  bool allow_undersampled_basis = false;  ///< permit d = 2T/N < 2 dt (the paper's Sec. 4 case)
+  std::int64_t max_table_entries = std::int64_t{1} << 22;  ///< z table size cap (setup memory)
+};
+
+/// Checks a configuration for the kernel. Real-time: no. Never throws.
+inline InitStatus check_config(const SmlcConfig& c, double sample_time_s) noexcept {
+  auto bad = [](double v) { return !std::isfinite(v) || v < 0; };
+  if (!(sample_time_s > 0) || !std::isfinite(sample_time_s)) return InitStatus::kBadSampleTime;
+  if (bad(c.K) || bad(c.Lambda) || bad(c.Gamma) || bad(c.Q) || bad(c.KL)) {
+    return InitStatus::kBadGain;
+  }
+  if (!(c.period_s > 0) || !std::isfinite(c.period_s)) return InitStatus::kBadPeriod;
+  if (c.N < 2) return InitStatus::kBadBasis;
+  const double h = c.period_s / c.N;
+  if (!c.allow_undersampled_basis && h < sample_time_s * (1.0 - 1e-12)) {
+    return InitStatus::kBadBasis;
+  }
+  if (!std::isfinite(c.sp_s) || c.sp_s < 0 || c.sp_s > c.period_s) return InitStatus::kBadSpan;
+  if (c.sp_s == 0 && c.kernel_normalization == KernelNormalization::kPeakOne) {
+    return InitStatus::kBadSpan;
+  }
+  if (c.lead_samples < 0 || bad(c.boundary_layer) || bad(c.leakage_per_s) || bad(c.u_limit_a)) {
+    return InitStatus::kBadOption;
+  }
+  return InitStatus::kOk;
+}
+
+/// Output of one SMLC sample (single degree of freedom).
+template <typename Scalar>
+struct StepResult {
+  Scalar u;           ///< control current, A
+  Scalar s;           ///< sliding variable, um/s (held value on a non-finite input)
+  Scalar w;           ///< learned feedforward w~, A
+  StepStatus status;  ///< kOk, kNonFiniteInput or kSaturated
+};
+
+template <typename Scalar = double, int Dof = 1>
+class SlidingModeLearningController {
+  static_assert(Dof >= 1, "at least one degree of freedom");
+
+ public:
+  using Vec = std::array<Scalar, Dof>;
+
+  /// Sets up (allocates the coefficients and the z table). Real-time: no.
+  /// Returns a status; on failure the controller is left unchanged.
+  InitStatus init(const SmlcConfig& config, double sample_time_s) noexcept {
+    const InitStatus st = check_config(config, sample_time_s);
+    if (st != InitStatus::kOk) return st;
+    PhaseClock clock;
+    if (!clock.init(sample_time_s, config.period_s)) return InitStatus::kBadPeriod;
+    cfg_ = config;
+    dt_ = sample_time_s;
+    clock_ = clock;
+    n_ = config.N;
+    const double h = config.period_s / config.N;
+    sp_over_h_ = config.sp_s / h;
+    active_ = basis::max_active(sp_over_h_);
+    norm_scale_ = config.kernel_normalization == KernelNormalization::kPeakOne
+                      ? 0.5 * config.sp_s
+                      : 1.0;
+    coeff_.assign(static_cast<std::size_t>(n_) * Dof, Scalar(0));
+    build_table();
+    k_ = Scalar(config.K);
+    q_ = Scalar(config.Q);
+    kl_dt_ = Scalar(config.KL * sample_time_s);
+    inv_phi_ = Scalar(config.boundary_layer > 0 ? 1.0 / config.boundary_layer : 0.0);
+    boundary_layer_ = config.boundary_layer > 0;
+    // Mean of z_i over a period is (sum_i z_i)/N = norm_scale/N: leak each active coefficient
+    // in proportion to z_i so that its mean decay rate is sigma.
+    leak_dt_ = Scalar(config.leakage_per_s * sample_time_s * n_ / norm_scale_);
+    limit_ = Scalar(config.u_limit_a);
+    has_limit_ = config.u_limit_a > 0;
+    lead_ = static_cast<std::uint64_t>(config.lead_samples);
+    for (auto& sf : surface_) {
+      sf = SlidingSurface<Scalar>{};
+      sf.lambda = Scalar(config.Lambda);
+      sf.gamma = Scalar(config.Gamma);
+      sf.fs = Scalar(1.0 / sample_time_s);
+      sf.dt = Scalar(sample_time_s);
+    }
+    fb_hold_.fill(Scalar(0));
+    return InitStatus::kOk;
+  }
+
+  /// One sample for n degrees of freedom: e in um, u out in A. Real-time: yes.
+  StepStatus step(const Vec& error_um, Vec& u_out, Vec* s_out = nullptr,
+                  Vec* w_out = nullptr) noexcept {
+    bool finite = true;
+    for (int d = 0; d < Dof; ++d) finite = finite && lanes::is_finite(error_um[d]);
+    Window now = window(false);
+    Vec w;
+    feedforward(now, w);
+    if (!finite) {
+      // Safe output: learned feedforward at the current phase, feedback held; state frozen.
+      for (int d = 0; d < Dof; ++d) {
+        u_out[d] = w[d] + fb_hold_[d];
+        surface_[d].restart_derivative = true;
+        if (s_out) (*s_out)[d] = s_hold_[d];
+        if (w_out) (*w_out)[d] = w[d];
+      }
+      clock_.advance();
+      return StepStatus::kNonFiniteInput;
+    }
+    Vec s;
+    std::array<typename SlidingSurface<Scalar>::Candidate, Dof> cand;
+    bool saturated = false;
+    for (int d = 0; d < Dof; ++d) {
+      cand[d] = surface_[d].evaluate(error_um[d]);
+      s[d] = cand[d].s;
+      Scalar u = control_law(w[d], k_, s[d], q_, switching(s[d], inv_phi_, boundary_layer_));
+      if (has_limit_) {
+        if (u > limit_) {
+          u = limit_;
+          saturated = true;
+        } else if (u < -limit_) {
+          u = -limit_;
+          saturated = true;
+        }
+      }
+      u_out[d] = u;
+      fb_hold_[d] = u - w[d];
+      s_hold_[d] = s[d];
+      if (s_out) (*s_out)[d] = s[d];
+      if (w_out) (*w_out)[d] = w[d];
+    }
+    if (!saturated) adapt(lead_ == 0 ? now : window(true), s);
+    for (int d = 0; d < Dof; ++d) surface_[d].commit(error_um[d], cand[d], saturated);
+    clock_.advance();
+    return saturated ? StepStatus::kSaturated : StepStatus::kOk;
+  }
+
+  /// One sample, single degree of freedom. Real-time: yes.
+  [[nodiscard]] StepResult<Scalar> step(Scalar error_um) noexcept
+    requires(Dof == 1)
+  {
+    Vec e{error_um}, u, s, w;
+    const StepStatus st = step(e, u, &s, &w);
+    return {u[0], s[0], w[0], st};
+  }
+
+  /// Zeroes the learned coefficients, the integral, the derivative memory and the phase.
+  void reset() noexcept {
+    std::fill(coeff_.begin(), coeff_.end(), Scalar(0));
+    for (auto& sf : surface_) sf.reset();
+    fb_hold_.fill(Scalar(0));
+    s_hold_.fill(Scalar(0));
+    clock_.reset();
+  }
+
+  /// Tells the controller a new period T (spindle speed change, index pulse). The coefficients
+  /// live on the normalised periodic axis and carry over; sp keeps its ratio to h = T/N.
+  /// Real-time: yes (O(1); from then on z is evaluated in closed form, without the table).
+  bool change_period(double period_s) noexcept {
+    if (!(period_s > 0) || !std::isfinite(period_s)) return false;
+    if (!cfg_.allow_undersampled_basis && period_s / n_ < dt_ * (1.0 - 1e-12)) return false;
+    if (!clock_.change_period(dt_, period_s)) return false;
+    cfg_.sp_s = sp_over_h_ * period_s / n_;
+    cfg_.period_s = period_s;
+    if (cfg_.kernel_normalization == KernelNormalization::kPeakOne) norm_scale_ = 0.5 * cfg_.sp_s;
+    leak_dt_ = Scalar(cfg_.leakage_per_s * dt_ * n_ / norm_scale_);
+    use_table_ = false;
+    return true;
+  }
+
+  /// z_i at phase fraction f in [0, 1): writes the active window (first index, values).
+  /// Used by plots and analysis with the kernel's own arithmetic. Real-time: yes.
+  int regressor(double fraction, std::span<int> index, std::span<double> z) const noexcept {
+    const double x = fraction * static_cast<double>(n_);
+    const long j0 = basis::first_active(x, sp_over_h_);
+    const int count = std::min<int>(active_, static_cast<int>(std::min(index.size(), z.size())));
+    for (int a = 0; a < count; ++a) {
+      const long j = j0 + a;
+      index[a] = wrap(j);
+      z[a] = basis::z_at(x, j, sp_over_h_, norm_scale_);
+    }
+    return count;
+  }
+
+  // --- learned state, for saving and restoring (the io layer serialises it)
+  [[nodiscard]] std::span<const Scalar> coefficients() const noexcept { return coeff_; }
+  [[nodiscard]] std::span<Scalar> coefficients() noexcept { return coeff_; }
+  [[nodiscard]] const SlidingSurface<Scalar>& surface(int d = 0) const noexcept {
+    return surface_[d];
+  }
+  [[nodiscard]] SlidingSurface<Scalar>& surface(int d = 0) noexcept { return surface_[d]; }
+  [[nodiscard]] const PhaseClock& clock() const noexcept { return clock_; }
+  [[nodiscard]] PhaseClock& clock() noexcept { return clock_; }
+  [[nodiscard]] const Vec& feedback_hold() const noexcept { return fb_hold_; }
+  [[nodiscard]] Vec& feedback_hold() noexcept { return fb_hold_; }
+  [[nodiscard]] const SmlcConfig& config() const noexcept { return cfg_; }
+  [[nodiscard]] double sample_time_s() const noexcept { return dt_; }
+  [[nodiscard]] int active_count() const noexcept { return active_; }
+  [[nodiscard]] bool uses_table() const noexcept { return use_table_; }
+  [[nodiscard]] double phase_fraction() const noexcept { return clock_.fraction(); }
+
+ private:
+  struct Window {
+    int i0;              // wrapped index of the first active shape function
+    const Scalar* z;     // table row (when table mode) or nullptr
+    double x;            // position in units of h (closed form)
+    long j0;             // unwrapped first index (closed form)
+  };
+
+  [[nodiscard]] int wrap(long j) const noexcept {
+    long r = j % n_;
+    if (r < 0) r += n_;
+    return static_cast<int>(r);
+  }
+
+  [[nodiscard]] Window window(bool lagged) const noexcept {
+    if (use_table_) {
+      const std::uint64_t row = lagged ? clock_.residue_before(lead_) : clock_.residue();
+      return {row_first_[row], &table_[row * static_cast<std::size_t>(active_)], 0.0, 0};
+    }
+    const double f = lagged ? clock_.fraction_before(lead_) : clock_.fraction();
+    const double x = f * static_cast<double>(n_);
+    const long j0 = basis::first_active(x, sp_over_h_);
+    return {wrap(j0), nullptr, x, j0};
+  }
+
+  [[nodiscard]] Scalar z_of(const Window& win, int a) const noexcept {
+    if (win.z) return win.z[a];
+    return Scalar(basis::z_at(win.x, win.j0 + a, sp_over_h_, norm_scale_));
+  }
+
+  void feedforward(const Window& win, Vec& w) const noexcept {
+    w.fill(Scalar(0));
+    int i = win.i0;
+    for (int a = 0; a < active_; ++a) {
+      const Scalar z = z_of(win, a);
+      const Scalar* c = &coeff_[static_cast<std::size_t>(i) * Dof];
+      for (int d = 0; d < Dof; ++d) w[d] = w[d] + c[d] * z;
+      i = (i + 1 == n_) ? 0 : i + 1;
+    }
+  }
+
+  void adapt(const Window& win, const Vec& s) noexcept {
+    int i = win.i0;
+    for (int a = 0; a < active_; ++a) {
+      const Scalar z = z_of(win, a);
+      Scalar* c = &coeff_[static_cast<std::size_t>(i) * Dof];
+      for (int d = 0; d < Dof; ++d) {
+        c[d] = c[d] - kl_dt_ * z * s[d];
+        if (leak_dt_ != Scalar(0)) c[d] = c[d] - leak_dt_ * z * c[d];
+      }
+      i = (i + 1 == n_) ? 0 : i + 1;
+    }
+  }
+
+  void build_table() {
+    use_table_ = false;
+    table_.clear();
+    row_first_.clear();
+    if (!clock_.is_rational()) return;
+    const std::uint64_t p = clock_.phases_per_window();
+    if (static_cast<double>(p) * active_ > static_cast<double>(cfg_.max_table_entries)) return;
+    table_.resize(p * static_cast<std::size_t>(active_));
+    row_first_.resize(p);
+    PhaseClock probe = clock_;
+    probe.reset();
+    for (std::uint64_t r = 0; r < p; ++r) {
+      // The same arithmetic as the closed-form path, so both give the same bits.
+      const double x = probe.fraction() * static_cast<double>(n_);
+      const long j0 = basis::first_active(x, sp_over_h_);
+      row_first_[probe.residue()] = wrap(j0);
+      for (int a = 0; a < active_; ++a) {
+        table_[probe.residue() * static_cast<std::size_t>(active_) + a] =
+            Scalar(basis::z_at(x, j0 + a, sp_over_h_, norm_scale_));
+      }
+      probe.advance();
+    }
+    use_table_ = true;
+  }
+
+  SmlcConfig cfg_{};
+  double dt_ = 1.0;
+  PhaseClock clock_{};
+  int n_ = 2;
+  double sp_over_h_ = 0.0;
+  int active_ = 2;
+  double norm_scale_ = 1.0;
+  std::vector<Scalar> coeff_;      // c_i, N x Dof, A
+  std::vector<Scalar> table_;      // z per sample phase (rational clock), P x active
+  std::vector<int> row_first_;     // first active index per sample phase
+  bool use_table_ = false;
+  Scalar k_{}, q_{}, kl_dt_{}, inv_phi_{}, leak_dt_{}, limit_{};
+  bool boundary_layer_ = false;
+  bool has_limit_ = false;
+  std::uint64_t lead_ = 0;
+  std::array<SlidingSurface<Scalar>, Dof> surface_{};
+  Vec fb_hold_{};
+  Vec s_hold_{};
+};
+
+}  // namespace smlc

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# The whole test suite: set-up, Release build + all tests, then the ASan+UBSan build + its tests.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+jobs=$(nproc)
+
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSMLC_WERROR=ON
+cmake --build build -j"$jobs"
+ctest --test-dir build --output-on-failure -j"$jobs"
+
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DSMLC_SANITIZE=ON -DSMLC_WERROR=ON \
+  -DSMLC_BUILD_BENCH=OFF -DSMLC_BUILD_EXAMPLES=OFF
+cmake --build build-asan -j"$jobs"
+# The sanitizer build runs everything but the long runs (label slow) and the oracles, whose
+# numbers the Release build already checked.
+ctest --test-dir build-asan --output-on-failure -j"$jobs" -LE "slow|oracle"

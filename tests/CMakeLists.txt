@@ -1,0 +1,30 @@
+# One GoogleTest executable per folder; the folder name is its ctest label.
+include(GoogleTest)
+
+function(smlc_test_folder folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  set(target smlc_${folder}_tests)
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE smlc_lib smlc_warnings GTest::gtest GTest::gtest_main
+                        nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${target} PRIVATE
+    SMLC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SMLC_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    SMLC_CLI="$<TARGET_FILE:smlc_cli>")
+  gtest_discover_tests(${target} PROPERTIES LABELS ${folder} DISCOVERY_TIMEOUT 60
+                       ${ARGN})
+endfunction()
+
+smlc_test_folder(unit)
+smlc_test_folder(oracle PROPERTIES LABELS oracle TIMEOUT 600)
+smlc_test_folder(paper)
+smlc_test_folder(faults)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/realtime/CMakeLists.txt)
+  add_subdirectory(realtime)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/compile/CMakeLists.txt)
+  add_subdirectory(compile)
+endif()
