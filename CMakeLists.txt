@@ -51,7 +51,9 @@ set_target_properties(smlc_lib PROPERTIES OUTPUT_NAME smlc EXPORT_NAME smlc)
 target_link_libraries(smlc_lib PUBLIC smlc_kernel Eigen3::Eigen
                       PRIVATE $<BUILD_INTERFACE:smlc_warnings> nlohmann_json::nlohmann_json
                               tomlplusplus::tomlplusplus Spectra::Spectra PkgConfig::MATIO)
-target_compile_definitions(smlc_lib PRIVATE SMLC_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(smlc_lib PRIVATE SMLC_VERSION="${PROJECT_VERSION}"
+  SMLC_SOURCE_DIR_FOR_DATA="${CMAKE_CURRENT_SOURCE_DIR}"
+  SMLC_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/smlc")
 find_package(Threads REQUIRED)
 target_link_libraries(smlc_lib PUBLIC Threads::Threads)
 
@@ -80,7 +82,7 @@ install(TARGETS smlc_kernel smlc_lib EXPORT smlcTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS smlc_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/smlc/scenarios)
-install(FILES scripts/plot.py DESTINATION ${CMAKE_INSTALL_DATADIR}/smlc OPTIONAL)
+install(DIRECTORY scripts/ DESTINATION ${CMAKE_INSTALL_DATADIR}/smlc/scripts FILES_MATCHING PATTERN "*.py")
 install(EXPORT smlcTargets NAMESPACE smlc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smlc)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/smlcConfig.cmake.in ${CMAKE_BINARY_DIR}/smlcConfig.cmake

@@ -1,0 +1,36 @@
+#pragma once
+/// File output that never leaves a half-written result: write to a temporary name in the same
+/// folder, flush, rename over the target. And the bridge to the Python plotting scripts.
+/// Real-time: no.
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace smlc::io {
+
+/// Writes `content` to `path` atomically (temp file + rename). Throws std::runtime_error naming
+/// the path and the system's reason (missing folder, read-only, disk full, ...). The target is
+/// untouched on failure and no temporary file is left behind.
+void write_file_atomic(const std::filesystem::path& path, std::string_view content);
+
+/// Creates `dir` (and parents) or throws std::runtime_error naming it and why; a path that
+/// exists but is not a directory is an error.
+void ensure_directory(const std::filesystem::path& dir);
+
+/// Reads a whole text file; throws std::invalid_argument naming the path when it does not
+/// exist, is a directory, or cannot be read.
+[[nodiscard]] std::string read_text_file(const std::filesystem::path& path);
+
+/// Where smlc's data files (scripts/, scenarios/) are: $SMLC_DATA_DIR, else the source tree
+/// this binary was built from, else the install prefix's share/smlc.
+[[nodiscard]] std::filesystem::path data_dir();
+
+/// Runs `/usr/bin/python3 <data_dir>/scripts/<script> args...` (the Debian interpreter, which has
+/// numpy, scipy and matplotlib). The PNG it writes goes through a temporary name too: pass the
+/// final path; the script is given a temporary path that is renamed on success. Throws
+/// std::runtime_error with the script's stderr when it fails.
+void run_plot_script(const std::string& script, const std::vector<std::string>& args,
+                     const std::filesystem::path& png_out);
+
+}  // namespace smlc::io

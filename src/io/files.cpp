@@ -1,0 +1,157 @@
+#include "smlc/io/files.hpp"
+
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+namespace smlc::io {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string temp_name_for(const fs::path& path) {
+  static thread_local std::mt19937_64 rng{std::random_device{}()};
+  std::ostringstream s;
+  s << "." << path.filename().string() << ".tmp" << std::hex << (rng() & 0xffffffffu);
+  return (path.parent_path() / s.str()).string();
+}
+
+std::string quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'') {
+      out += "'\\''";
+    } else {
+      out += c;
+    }
+  }
+  return out + "'";
+}
+
+}  // namespace
+
+void write_file_atomic(const fs::path& path, std::string_view content) {
+  const std::string tmp = temp_name_for(path);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(errno));
+  }
+  const char* p = content.data();
+  std::size_t left = content.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(err));
+    }
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0 && errno != EINVAL && errno != EROFS) {
+    const int err = errno;
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(err));
+  }
+  if (::close(fd) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(err));
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(err));
+  }
+}
+
+void ensure_directory(const fs::path& dir) {
+  std::error_code ec;
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec)) {
+      throw std::runtime_error("output folder " + dir.string() + " exists and is not a folder");
+    }
+    return;
+  }
+  fs::create_directories(dir, ec);
+  if (ec) {
+    throw std::runtime_error("cannot create output folder " + dir.string() + ": " + ec.message());
+  }
+}
+
+std::string read_text_file(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) {
+    throw std::invalid_argument(path.string() + ": no such file");
+  }
+  if (fs::is_directory(path, ec)) {
+    throw std::invalid_argument(path.string() + ": is a folder, expected a file");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw std::invalid_argument(path.string() + ": cannot be read: " + std::strerror(errno));
+  }
+  std::ostringstream s;
+  s << in.rdbuf();
+  if (in.bad()) {
+    throw std::invalid_argument(path.string() + ": read error: " + std::strerror(errno));
+  }
+  return s.str();
+}
+
+fs::path data_dir() {
+  if (const char* env = std::getenv("SMLC_DATA_DIR"); env && *env) return fs::path(env);
+#ifdef SMLC_SOURCE_DIR_FOR_DATA
+  {
+    const fs::path src = SMLC_SOURCE_DIR_FOR_DATA;
+    std::error_code ec;
+    if (fs::exists(src / "scripts", ec)) return src;
+  }
+#endif
+#ifdef SMLC_INSTALL_DATA_DIR
+  return fs::path(SMLC_INSTALL_DATA_DIR);
+#else
+  return fs::path(".");
+#endif
+}
+
+void run_plot_script(const std::string& script, const std::vector<std::string>& args,
+                     const fs::path& png_out) {
+  const fs::path script_path = data_dir() / "scripts" / script;
+  const std::string tmp = temp_name_for(png_out) + ".png";
+  std::string cmd = "MPLBACKEND=Agg /usr/bin/python3 " + quote(script_path.string());
+  for (const auto& a : args) cmd += " " + quote(a);
+  cmd += " --out " + quote(tmp) + " 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) throw std::runtime_error("cannot start /usr/bin/python3 for " + script);
+  std::string output;
+  std::array<char, 512> buf{};
+  while (std::fgets(buf.data(), buf.size(), pipe)) output += buf.data();
+  const int status = ::pclose(pipe);
+  if (status != 0 || !fs::exists(tmp)) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw std::runtime_error("plot " + png_out.string() + " failed (" + script + "): " + output);
+  }
+  std::error_code ec;
+  fs::rename(tmp, png_out, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw std::runtime_error("cannot write " + png_out.string() + ": " + ec.message());
+  }
+}
+
+}  // namespace smlc::io
