@@ -132,9 +132,15 @@ void run_plot_script(const std::string& script, const std::vector<std::string>& 
                      const fs::path& png_out) {
   const fs::path script_path = data_dir() / "scripts" / script;
   const std::string tmp = temp_name_for(png_out) + ".png";
-  std::string cmd = "MPLBACKEND=Agg /usr/bin/python3 " + quote(script_path.string());
-  for (const auto& a : args) cmd += " " + quote(a);
-  cmd += " --out " + quote(tmp) + " 2>&1";
+  std::string cmd = "MPLBACKEND=Agg /usr/bin/python3 ";
+  cmd += quote(script_path.string());
+  for (const auto& a : args) {
+    cmd += ' ';
+    cmd += quote(a);
+  }
+  cmd += " --out ";
+  cmd += quote(tmp);
+  cmd += " 2>&1";
   FILE* pipe = ::popen(cmd.c_str(), "r");
   if (!pipe) throw std::runtime_error("cannot start /usr/bin/python3 for " + script);
   std::string output;
