@@ -1,0 +1,138 @@
+#pragma once
+/// Metrics of a tracking-error record as the field measures them (DESIGN.md section 7) and as
+/// summary.json reports them (DESIGN.md section 6). Units: error in um, current in A, time in s.
+///
+/// Windows. The disturbance period T (s) and the sample rate fs (Hz) define
+///  - learning period j (1-based) = the samples ceil((j-1) fs T) <= k < ceil(j fs T);
+///  - the repeat window: the P samples after which the sample phases repeat, where fs T = P/Q
+///    with a small denominator Q (100 kHz x 1/60 s = 5000/3: P = 5000 samples = Q = 3 periods).
+///    Every harmonic of 1/T completes a whole number of cycles in it, so projections do not leak;
+///  - the steady window: the last whole repeat windows covering at least 3 periods;
+///  - the synchronous-averaging window: the last half of the record in whole repeat windows (at
+///    least two when the record holds two), for the RPE/NRPE split.
+/// When fs T has no small-denominator rational form, the repeat window is the nearest whole
+/// number of samples to 3 periods and `repeat_window_exact` is false (projections then leak by
+/// the rounding, at most half a sample per window).
+/// Real-time: no (analysis code; allocates).
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace smlc::analysis {
+
+/// The sampling geometry of a record: sample rate, disturbance period, and the windows above.
+struct RecordGeometry {
+  double sample_rate_hz = 0;        ///< fs
+  double period_s = 0;              ///< T, the disturbance period (1/f0)
+  std::int64_t window_samples = 0;  ///< P: samples per repeat window
+  std::int64_t window_periods = 0;  ///< Q: periods per repeat window
+  bool repeat_window_exact = true;  ///< fs T = P/Q exactly (to 1e-9 relative)
+};
+
+/// Computes P and Q (see above). Throws std::invalid_argument naming the argument when fs or T
+/// is not positive and finite, or when T spans fewer than 2 samples.
+[[nodiscard]] RecordGeometry record_geometry(double sample_rate_hz, double period_s);
+
+/// First sample of learning period j (0-based j: period j+1 in outputs): ceil(j fs T), exact in
+/// integers when the window is exact.
+[[nodiscard]] std::int64_t period_start(const RecordGeometry& g, std::int64_t j);
+/// Number of complete learning periods in n samples.
+[[nodiscard]] std::int64_t complete_periods(const RecordGeometry& g, std::int64_t n);
+
+/// The samples [begin, end) of the steady window of a record of n samples: the last whole
+/// repeat windows covering at least 3 periods (all the whole windows there are when fewer fit;
+/// empty when not even one fits).
+struct SampleRange {
+  std::int64_t begin = 0;
+  std::int64_t end = 0;
+  [[nodiscard]] std::int64_t size() const noexcept { return end - begin; }
+};
+[[nodiscard]] SampleRange steady_window(const RecordGeometry& g, std::int64_t n);
+/// The last half of the record in whole repeat windows, at least two windows when n holds two.
+[[nodiscard]] SampleRange averaging_window(const RecordGeometry& g, std::int64_t n);
+
+/// Root mean square of x over [r.begin, r.end); NaN for an empty range.
+[[nodiscard]] double rms(std::span<const double> x, SampleRange r);
+/// max - min over the range; NaN for an empty range.
+[[nodiscard]] double peak_to_peak(std::span<const double> x, SampleRange r);
+/// max |x| over the range; NaN for an empty range.
+[[nodiscard]] double peak_abs(std::span<const double> x, SampleRange r);
+
+/// Amplitude (peak, same unit as x) of the component at frequency_hz by projection over the
+/// range: |2/L sum x[k] e^{-j 2 pi f k/fs}| (for f = 0: the mean, signed). Exact (no leakage)
+/// for a harmonic of 1/T over whole repeat windows. The angle is reduced in integers when the
+/// geometry is exact and f is a harmonic, so long windows lose no precision.
+[[nodiscard]] double harmonic_amplitude(std::span<const double> x, SampleRange r,
+                                        const RecordGeometry& g, double frequency_hz);
+
+/// Repeatable / non-repeatable split by synchronous averaging (IEEJ HDD benchmark): RPE = the
+/// per-phase mean over the repeat windows of the range, NRPE = x - RPE.
+struct RepeatableSplit {
+  double rpe_peak_to_peak = 0;  ///< max - min of the RPE over one window
+  double nrpe_3sigma = 0;       ///< 3 x the standard deviation of the NRPE
+  std::int64_t windows = 0;     ///< repeat windows averaged
+};
+/// Throws std::invalid_argument when the range is not a whole number (>= 1) of windows.
+[[nodiscard]] RepeatableSplit repeatable_split(std::span<const double> x, SampleRange r,
+                                               const RecordGeometry& g);
+
+/// One-sided power spectral density by Welch's method: Hann window (periodic, as
+/// scipy.signal.get_window("hann")), 50 % overlap, each segment's mean removed, density scaling
+/// (x unit^2/Hz), as scipy.signal.welch with its defaults apart from nperseg. FFT: Eigen's FFT
+/// module (kissfft backend).
+struct Psd {
+  std::vector<double> frequency_hz;
+  std::vector<double> density;  ///< unit^2/Hz
+  std::int64_t segment_samples = 0;
+};
+/// segment_samples 0: 256 (scipy's default); at most n (fewer samples: one segment of n).
+/// Throws std::invalid_argument when fewer than 2 samples are given.
+[[nodiscard]] Psd welch_psd(std::span<const double> x, double sample_rate_hz,
+                            std::int64_t segment_samples = 0);
+/// The segment length smlc uses for its spectra: the smallest power of two >= 4 fs T, so the
+/// resolution is at most f0/4.
+[[nodiscard]] std::int64_t default_segment_samples(const RecordGeometry& g);
+
+/// Frequency key of summary.json's harmonics_um: the shortest plain decimal string that reads
+/// back as the same double ("60", "7.5", "0" for the bias); never an exponent.
+[[nodiscard]] std::string frequency_key(double frequency_hz);
+
+/// The metrics of one controller's record, as summary.json names them (DESIGN.md section 6).
+struct ControllerMetrics {
+  std::vector<double> period_rms_um;           ///< per complete learning period, period 1 first
+  std::vector<double> period_peak_to_peak_um;  ///< per complete learning period
+  std::optional<double> steady_rms_um;         ///< over the steady window
+  std::optional<double> peak_to_peak_um;       ///< over the steady window
+  std::optional<double> three_sigma_um;        ///< 3 x standard deviation over the steady window
+  std::map<double, double> harmonics_um;       ///< frequency (Hz) -> peak amplitude, steady window
+  std::optional<int> periods_to_10pct;         ///< 1-based; see periods_below()
+  std::optional<int> periods_to_1pct;
+  std::optional<double> u_rms_a;              ///< control current RMS over the steady window
+  std::optional<double> u_peak_a;             ///< max |u| over the whole record
+  std::optional<double> rpe_peak_to_peak_um;  ///< synchronous averaging window
+  std::optional<double> nrpe_3sigma_um;
+  std::int64_t steady_begin = 0;  ///< steady window, samples
+  std::int64_t steady_end = 0;
+};
+
+/// 1-based period from which every complete period's RMS stays below `threshold` to the end of
+/// the record; nullopt if the last one is not below (or there is none).
+[[nodiscard]] std::optional<int> periods_below(std::span<const double> period_rms,
+                                               double threshold);
+
+/// All metrics but periods_to_* (they need the baseline): error e (true error, plant output
+/// minus reference) and current u over the same samples, the harmonics to measure (Hz; the bias
+/// "0" is always included). A record that stops early (divergence) gives the metrics of its
+/// complete periods and windows; windows that do not fit are nullopt.
+[[nodiscard]] ControllerMetrics compute_metrics(std::span<const double> e_um,
+                                                std::span<const double> u_a,
+                                                const RecordGeometry& g,
+                                                std::span<const double> harmonics_hz);
+
+/// Fills periods_to_10pct / periods_to_1pct against the baseline's steady RMS.
+void set_periods_to_fraction(ControllerMetrics& m, double baseline_steady_rms_um);
+
+}  // namespace smlc::analysis

@@ -1,0 +1,339 @@
+#include "smlc/analysis/metrics.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <unsupported/Eigen/FFT>
+
+#include "smlc/kernel/phase_clock.hpp"
+
+namespace smlc::analysis {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string full(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+void check_range(std::span<const double> x, SampleRange r) {
+  if (r.begin < 0 || r.end < r.begin || r.end > static_cast<std::int64_t>(x.size())) {
+    throw std::invalid_argument("sample range [" + std::to_string(r.begin) + ", " +
+                                std::to_string(r.end) + ") lies outside the record of " +
+                                std::to_string(x.size()) + " samples");
+  }
+}
+
+// (a b) mod m without overflow, for a, b < m < 2^63.
+std::uint64_t mul_mod(std::uint64_t a, std::uint64_t b, std::uint64_t m) {
+  std::uint64_t result = 0;
+  while (b > 0) {
+    if (b & 1u) {
+      result += a;
+      if (result >= m) result -= m;
+    }
+    a += a;
+    if (a >= m) a -= m;
+    b >>= 1u;
+  }
+  return result;
+}
+
+}  // namespace
+
+RecordGeometry record_geometry(double sample_rate_hz, double period_s) {
+  if (!(sample_rate_hz > 0) || !std::isfinite(sample_rate_hz)) {
+    throw std::invalid_argument("sample_rate_hz = " + full(sample_rate_hz) +
+                                ": must be positive and finite, Hz");
+  }
+  if (!(period_s > 0) || !std::isfinite(period_s)) {
+    throw std::invalid_argument("period_s = " + full(period_s) +
+                                ": must be positive and finite, s");
+  }
+  const double ratio = sample_rate_hz * period_s;
+  if (!(ratio >= 2)) {
+    throw std::invalid_argument("period_s = " + full(period_s) +
+                                ": must span at least 2 samples (" + full(ratio) + " at " +
+                                full(sample_rate_hz) + " Hz)");
+  }
+  RecordGeometry g;
+  g.sample_rate_hz = sample_rate_hz;
+  g.period_s = period_s;
+  // The same rational detection as the controller's phase clock: one notion of "exact".
+  const Rational r = find_small_rational(ratio, 1000, 1e-9);
+  if (r.den != 0) {
+    g.window_samples = r.num;
+    g.window_periods = r.den;
+    g.repeat_window_exact = true;
+  } else {
+    g.window_samples = static_cast<std::int64_t>(std::llround(3.0 * ratio));
+    g.window_periods = 3;
+    g.repeat_window_exact = false;
+  }
+  return g;
+}
+
+std::int64_t period_start(const RecordGeometry& g, std::int64_t j) {
+  if (g.repeat_window_exact) {
+    // ceil(j P / Q) in integers.
+    return (j * g.window_samples + g.window_periods - 1) / g.window_periods;
+  }
+  return static_cast<std::int64_t>(
+      std::ceil(static_cast<double>(j) * g.sample_rate_hz * g.period_s));
+}
+
+std::int64_t complete_periods(const RecordGeometry& g, std::int64_t n) {
+  if (n <= 0) return 0;
+  std::int64_t j = g.repeat_window_exact
+                       ? n * g.window_periods / g.window_samples
+                       : static_cast<std::int64_t>(
+                             std::floor(static_cast<double>(n) / (g.sample_rate_hz * g.period_s)));
+  while (j > 0 && period_start(g, j) > n) --j;
+  while (period_start(g, j + 1) <= n) ++j;
+  return j;
+}
+
+SampleRange steady_window(const RecordGeometry& g, std::int64_t n) {
+  const std::int64_t w = g.window_samples;
+  const std::int64_t available = n / w;
+  if (available == 0) return {0, 0};
+  const std::int64_t wanted = (3 + g.window_periods - 1) / g.window_periods;
+  const std::int64_t m = std::min(wanted, available);
+  return {(available - m) * w, available * w};
+}
+
+SampleRange averaging_window(const RecordGeometry& g, std::int64_t n) {
+  const std::int64_t w = g.window_samples;
+  const std::int64_t available = n / w;
+  if (available == 0) return {0, 0};
+  const std::int64_t m = std::max(available / 2, std::min<std::int64_t>(2, available));
+  return {(available - m) * w, available * w};
+}
+
+double rms(std::span<const double> x, SampleRange r) {
+  check_range(x, r);
+  if (r.size() == 0) return kNaN;
+  double sum = 0;
+  for (std::int64_t k = r.begin; k < r.end; ++k) sum += x[k] * x[k];
+  return std::sqrt(sum / static_cast<double>(r.size()));
+}
+
+double peak_to_peak(std::span<const double> x, SampleRange r) {
+  check_range(x, r);
+  if (r.size() == 0) return kNaN;
+  const auto [lo, hi] = std::minmax_element(x.begin() + r.begin, x.begin() + r.end);
+  return *hi - *lo;
+}
+
+double peak_abs(std::span<const double> x, SampleRange r) {
+  check_range(x, r);
+  if (r.size() == 0) return kNaN;
+  double m = 0;
+  for (std::int64_t k = r.begin; k < r.end; ++k) m = std::max(m, std::abs(x[k]));
+  return m;
+}
+
+double harmonic_amplitude(std::span<const double> x, SampleRange r, const RecordGeometry& g,
+                          double frequency_hz) {
+  check_range(x, r);
+  if (r.size() == 0) return kNaN;
+  const double len = static_cast<double>(r.size());
+  if (frequency_hz == 0) {
+    double sum = 0;
+    for (std::int64_t k = r.begin; k < r.end; ++k) sum += x[k];
+    return std::abs(sum / len);
+  }
+  const double order = frequency_hz * g.period_s;
+  const double rounded = std::round(order);
+  double re = 0, im = 0;
+  constexpr double kTwoPi = 2.0 * std::numbers::pi;
+  if (g.repeat_window_exact && rounded >= 1 && std::abs(order - rounded) <= 1e-9 * rounded) {
+    // Sample k is at h k Q / P cycles: keep the residue (h k Q) mod P in integers.
+    const auto p = static_cast<std::uint64_t>(g.window_samples);
+    const std::uint64_t step = mul_mod(static_cast<std::uint64_t>(rounded) % p,
+                                       static_cast<std::uint64_t>(g.window_periods) % p, p);
+    std::uint64_t residue = mul_mod(static_cast<std::uint64_t>(r.begin) % p, step, p);
+    const double inv_p = 1.0 / static_cast<double>(g.window_samples);
+    for (std::int64_t k = r.begin; k < r.end; ++k) {
+      const double angle = kTwoPi * static_cast<double>(residue) * inv_p;
+      re += x[k] * std::cos(angle);
+      im += x[k] * std::sin(angle);
+      residue += step;
+      if (residue >= p) residue -= p;
+    }
+  } else {
+    const double w = kTwoPi * frequency_hz / g.sample_rate_hz;
+    for (std::int64_t k = r.begin; k < r.end; ++k) {
+      const double angle = w * static_cast<double>(k);
+      re += x[k] * std::cos(angle);
+      im += x[k] * std::sin(angle);
+    }
+  }
+  return 2.0 / len * std::hypot(re, im);
+}
+
+RepeatableSplit repeatable_split(std::span<const double> x, SampleRange r,
+                                 const RecordGeometry& g) {
+  check_range(x, r);
+  const std::int64_t w = g.window_samples;
+  if (r.size() < w || r.size() % w != 0) {
+    throw std::invalid_argument("synchronous averaging needs a whole number of repeat windows of " +
+                                std::to_string(w) + " samples, got " + std::to_string(r.size()));
+  }
+  const std::int64_t m = r.size() / w;
+  std::vector<double> rpe(static_cast<std::size_t>(w), 0.0);
+  for (std::int64_t i = 0; i < m; ++i) {
+    for (std::int64_t p = 0; p < w; ++p) rpe[p] += x[r.begin + i * w + p];
+  }
+  for (auto& v : rpe) v /= static_cast<double>(m);
+  double sq = 0;
+  for (std::int64_t i = 0; i < m; ++i) {
+    for (std::int64_t p = 0; p < w; ++p) {
+      const double d = x[r.begin + i * w + p] - rpe[p];
+      sq += d * d;
+    }
+  }
+  RepeatableSplit out;
+  const auto [lo, hi] = std::minmax_element(rpe.begin(), rpe.end());
+  out.rpe_peak_to_peak = *hi - *lo;
+  out.nrpe_3sigma = 3.0 * std::sqrt(sq / static_cast<double>(r.size()));
+  out.windows = m;
+  return out;
+}
+
+Psd welch_psd(std::span<const double> x, double sample_rate_hz, std::int64_t segment_samples) {
+  const auto n = static_cast<std::int64_t>(x.size());
+  if (n < 2) {
+    throw std::invalid_argument("welch_psd: needs at least 2 samples, got " + std::to_string(n));
+  }
+  if (!(sample_rate_hz > 0) || !std::isfinite(sample_rate_hz)) {
+    throw std::invalid_argument("welch_psd: sample_rate_hz = " + full(sample_rate_hz) +
+                                ": must be positive and finite, Hz");
+  }
+  if (segment_samples < 0) {
+    throw std::invalid_argument("welch_psd: segment_samples = " + std::to_string(segment_samples) +
+                                ": must be >= 0 (0 = automatic)");
+  }
+  std::int64_t len = segment_samples == 0 ? 256 : segment_samples;
+  len = std::min(len, n);
+  const std::int64_t step = len - len / 2;  // 50 % overlap (noverlap = floor(len/2))
+  const std::int64_t segments = (n - len) / step + 1;
+  std::vector<double> window(static_cast<std::size_t>(len));
+  double wsum2 = 0;
+  for (std::int64_t i = 0; i < len; ++i) {
+    // Periodic Hann, as scipy.signal.get_window("hann", len).
+    window[i] = 0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * static_cast<double>(i) /
+                                     static_cast<double>(len));
+    wsum2 += window[i] * window[i];
+  }
+  const std::int64_t bins = len / 2 + 1;
+  std::vector<double> acc(static_cast<std::size_t>(bins), 0.0);
+  Eigen::FFT<double> fft;
+  std::vector<double> seg(static_cast<std::size_t>(len));
+  std::vector<std::complex<double>> spec;
+  for (std::int64_t s = 0; s < segments; ++s) {
+    const std::int64_t off = s * step;
+    double mean = 0;
+    for (std::int64_t i = 0; i < len; ++i) mean += x[off + i];
+    mean /= static_cast<double>(len);
+    for (std::int64_t i = 0; i < len; ++i) seg[i] = (x[off + i] - mean) * window[i];
+    fft.fwd(spec, seg);
+    for (std::int64_t b = 0; b < bins; ++b) acc[b] += std::norm(spec[b]);
+  }
+  Psd out;
+  out.segment_samples = len;
+  out.frequency_hz.resize(static_cast<std::size_t>(bins));
+  out.density.resize(static_cast<std::size_t>(bins));
+  const double scale = 1.0 / (sample_rate_hz * wsum2 * static_cast<double>(segments));
+  for (std::int64_t b = 0; b < bins; ++b) {
+    const bool edge = b == 0 || (len % 2 == 0 && b == len / 2);
+    out.frequency_hz[b] = static_cast<double>(b) * sample_rate_hz / static_cast<double>(len);
+    out.density[b] = acc[b] * scale * (edge ? 1.0 : 2.0);
+  }
+  return out;
+}
+
+std::int64_t default_segment_samples(const RecordGeometry& g) {
+  const double want = 4.0 * g.sample_rate_hz * g.period_s;
+  std::int64_t len = 2;
+  while (static_cast<double>(len) < want) len *= 2;
+  return len;
+}
+
+std::string frequency_key(double frequency_hz) {
+  if (frequency_hz == 0) return "0";
+  char buf[400];
+  const auto res = std::to_chars(buf, buf + sizeof buf, frequency_hz, std::chars_format::fixed);
+  return std::string(buf, res.ptr);
+}
+
+std::optional<int> periods_below(std::span<const double> period_rms, double threshold) {
+  if (period_rms.empty()) return std::nullopt;
+  for (std::size_t i = period_rms.size(); i-- > 0;) {
+    if (!(period_rms[i] < threshold)) {
+      if (i + 1 == period_rms.size()) return std::nullopt;
+      return static_cast<int>(i + 2);
+    }
+  }
+  return 1;
+}
+
+ControllerMetrics compute_metrics(std::span<const double> e_um, std::span<const double> u_a,
+                                  const RecordGeometry& g, std::span<const double> harmonics_hz) {
+  if (e_um.size() != u_a.size()) {
+    throw std::invalid_argument("compute_metrics: e has " + std::to_string(e_um.size()) +
+                                " samples but u has " + std::to_string(u_a.size()));
+  }
+  const auto n = static_cast<std::int64_t>(e_um.size());
+  ControllerMetrics m;
+  const std::int64_t periods = complete_periods(g, n);
+  for (std::int64_t j = 0; j < periods; ++j) {
+    const SampleRange r{period_start(g, j), period_start(g, j + 1)};
+    m.period_rms_um.push_back(rms(e_um, r));
+    m.period_peak_to_peak_um.push_back(peak_to_peak(e_um, r));
+  }
+  if (n > 0) m.u_peak_a = peak_abs(u_a, {0, n});
+  const SampleRange steady = steady_window(g, n);
+  m.steady_begin = steady.begin;
+  m.steady_end = steady.end;
+  if (steady.size() > 0) {
+    m.steady_rms_um = rms(e_um, steady);
+    m.peak_to_peak_um = peak_to_peak(e_um, steady);
+    m.u_rms_a = rms(u_a, steady);
+    double mean = 0;
+    for (std::int64_t k = steady.begin; k < steady.end; ++k) mean += e_um[k];
+    mean /= static_cast<double>(steady.size());
+    double var = 0;
+    for (std::int64_t k = steady.begin; k < steady.end; ++k) {
+      var += (e_um[k] - mean) * (e_um[k] - mean);
+    }
+    m.three_sigma_um = 3.0 * std::sqrt(var / static_cast<double>(steady.size()));
+    m.harmonics_um[0.0] = harmonic_amplitude(e_um, steady, g, 0.0);
+    for (double f : harmonics_hz) m.harmonics_um[f] = harmonic_amplitude(e_um, steady, g, f);
+  }
+  const SampleRange avg = averaging_window(g, n);
+  if (avg.size() > 0) {
+    const RepeatableSplit split = repeatable_split(e_um, avg, g);
+    m.rpe_peak_to_peak_um = split.rpe_peak_to_peak;
+    m.nrpe_3sigma_um = split.nrpe_3sigma;
+  }
+  return m;
+}
+
+void set_periods_to_fraction(ControllerMetrics& m, double baseline_steady_rms_um) {
+  if (!std::isfinite(baseline_steady_rms_um)) {
+    m.periods_to_10pct.reset();
+    m.periods_to_1pct.reset();
+    return;
+  }
+  m.periods_to_10pct = periods_below(m.period_rms_um, 0.1 * baseline_steady_rms_um);
+  m.periods_to_1pct = periods_below(m.period_rms_um, 0.01 * baseline_steady_rms_um);
+}
+
+}  // namespace smlc::analysis
