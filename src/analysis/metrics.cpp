@@ -284,46 +284,89 @@ std::optional<int> periods_below(std::span<const double> period_rms, double thre
   return 1;
 }
 
-ControllerMetrics compute_metrics(std::span<const double> e_um, std::span<const double> u_a,
-                                  const RecordGeometry& g, std::span<const double> harmonics_hz) {
+MetricsAccumulator::MetricsAccumulator(const RecordGeometry& g, std::int64_t expected_samples,
+                                       std::vector<double> harmonics_hz)
+    : g_(g), harmonics_hz_(std::move(harmonics_hz)) {
+  const SampleRange steady = steady_window(g, expected_samples);
+  const SampleRange avg = averaging_window(g, expected_samples);
+  keep_begin_ = std::min(steady.size() > 0 ? steady.begin : expected_samples,
+                         avg.size() > 0 ? avg.begin : expected_samples);
+  period_end_ = period_start(g, 1);
+}
+
+void MetricsAccumulator::add(std::span<const double> e_um, std::span<const double> u_a) {
   if (e_um.size() != u_a.size()) {
-    throw std::invalid_argument("compute_metrics: e has " + std::to_string(e_um.size()) +
+    throw std::invalid_argument("metrics: e has " + std::to_string(e_um.size()) +
                                 " samples but u has " + std::to_string(u_a.size()));
   }
-  const auto n = static_cast<std::int64_t>(e_um.size());
-  ControllerMetrics m;
-  const std::int64_t periods = complete_periods(g, n);
-  for (std::int64_t j = 0; j < periods; ++j) {
-    const SampleRange r{period_start(g, j), period_start(g, j + 1)};
-    m.period_rms_um.push_back(rms(e_um, r));
-    m.period_peak_to_peak_um.push_back(peak_to_peak(e_um, r));
-  }
-  if (n > 0) m.u_peak_a = peak_abs(u_a, {0, n});
-  const SampleRange steady = steady_window(g, n);
-  m.steady_begin = steady.begin;
-  m.steady_end = steady.end;
-  if (steady.size() > 0) {
-    m.steady_rms_um = rms(e_um, steady);
-    m.peak_to_peak_um = peak_to_peak(e_um, steady);
-    m.u_rms_a = rms(u_a, steady);
-    double mean = 0;
-    for (std::int64_t k = steady.begin; k < steady.end; ++k) mean += e_um[k];
-    mean /= static_cast<double>(steady.size());
-    double var = 0;
-    for (std::int64_t k = steady.begin; k < steady.end; ++k) {
-      var += (e_um[k] - mean) * (e_um[k] - mean);
+  for (std::size_t i = 0; i < e_um.size(); ++i, ++n_) {
+    const double e = e_um[i];
+    if (n_ == period_start(g_, period_)) {
+      period_sum_sq_ = 0;
+      period_min_ = e;
+      period_max_ = e;
     }
-    m.three_sigma_um = 3.0 * std::sqrt(var / static_cast<double>(steady.size()));
-    m.harmonics_um[0.0] = harmonic_amplitude(e_um, steady, g, 0.0);
-    for (double f : harmonics_hz) m.harmonics_um[f] = harmonic_amplitude(e_um, steady, g, f);
+    period_sum_sq_ += e * e;
+    period_min_ = std::min(period_min_, e);
+    period_max_ = std::max(period_max_, e);
+    if (n_ + 1 == period_end_) {
+      const double len = static_cast<double>(period_end_ - period_start(g_, period_));
+      period_rms_.push_back(std::sqrt(period_sum_sq_ / len));
+      period_p2p_.push_back(period_max_ - period_min_);
+      ++period_;
+      period_end_ = period_start(g_, period_ + 1);
+    }
+    u_peak_ = std::max(u_peak_, std::abs(u_a[i]));
+    if (n_ >= keep_begin_) {
+      e_kept_.push_back(e);
+      u_kept_.push_back(u_a[i]);
+    }
   }
-  const SampleRange avg = averaging_window(g, n);
-  if (avg.size() > 0) {
-    const RepeatableSplit split = repeatable_split(e_um, avg, g);
+}
+
+ControllerMetrics MetricsAccumulator::finish() const {
+  ControllerMetrics m;
+  m.period_rms_um = period_rms_;
+  m.period_peak_to_peak_um = period_p2p_;
+  if (n_ > 0) m.u_peak_a = u_peak_;
+  // Windows of the record as it is, in the coordinates of the kept samples.
+  const auto local = [&](SampleRange r) -> std::optional<SampleRange> {
+    if (r.size() == 0 || r.begin < keep_begin_) return std::nullopt;
+    return SampleRange{r.begin - keep_begin_, r.end - keep_begin_};
+  };
+  const SampleRange steady_abs = steady_window(g_, n_);
+  if (const auto steady = local(steady_abs)) {
+    m.steady_begin = steady_abs.begin;
+    m.steady_end = steady_abs.end;
+    m.steady_rms_um = rms(e_kept_, *steady);
+    m.peak_to_peak_um = peak_to_peak(e_kept_, *steady);
+    m.u_rms_a = rms(u_kept_, *steady);
+    double mean = 0;
+    for (std::int64_t k = steady->begin; k < steady->end; ++k) mean += e_kept_[k];
+    mean /= static_cast<double>(steady->size());
+    double var = 0;
+    for (std::int64_t k = steady->begin; k < steady->end; ++k) {
+      var += (e_kept_[k] - mean) * (e_kept_[k] - mean);
+    }
+    m.three_sigma_um = 3.0 * std::sqrt(var / static_cast<double>(steady->size()));
+    // Amplitudes do not depend on where the kept samples start (a whole number of windows).
+    m.harmonics_um[0.0] = harmonic_amplitude(e_kept_, *steady, g_, 0.0);
+    for (double f : harmonics_hz_) m.harmonics_um[f] = harmonic_amplitude(e_kept_, *steady, g_, f);
+  }
+  if (const auto avg = local(averaging_window(g_, n_))) {
+    const RepeatableSplit split = repeatable_split(e_kept_, *avg, g_);
     m.rpe_peak_to_peak_um = split.rpe_peak_to_peak;
     m.nrpe_3sigma_um = split.nrpe_3sigma;
   }
   return m;
+}
+
+ControllerMetrics compute_metrics(std::span<const double> e_um, std::span<const double> u_a,
+                                  const RecordGeometry& g, std::span<const double> harmonics_hz) {
+  MetricsAccumulator acc(g, static_cast<std::int64_t>(e_um.size()),
+                         std::vector<double>(harmonics_hz.begin(), harmonics_hz.end()));
+  acc.add(e_um, u_a);
+  return acc.finish();
 }
 
 void set_periods_to_fraction(ControllerMetrics& m, double baseline_steady_rms_um) {

@@ -213,3 +213,38 @@ TEST(Metrics, FrequencyKeysArePlainDecimals) {
 }
 
 }  // namespace
+
+namespace {
+TEST(Metrics, StreamedBlocksGiveTheSameMetricsAsOneBlock) {
+  const double fs = 100e3;
+  const auto g = sa::record_geometry(fs, 1.0 / 60.0);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0, 0.1);
+  std::vector<double> e(23456), u(23456);
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    const double t = static_cast<double>(k) / fs;
+    e[k] = std::exp(-t * 10) * std::sin(2 * kPi * 60 * t) + noise(rng);
+    u[k] = std::cos(2 * kPi * 120 * t);
+  }
+  const std::vector<double> h{60, 120};
+  const auto whole = sa::compute_metrics(e, u, g, h);
+  sa::MetricsAccumulator acc(g, static_cast<std::int64_t>(e.size()), h);
+  for (std::size_t k = 0; k < e.size(); k += 1000) {
+    const std::size_t len = std::min<std::size_t>(1000, e.size() - k);
+    acc.add(std::span(e).subspan(k, len), std::span(u).subspan(k, len));
+  }
+  const auto streamed = acc.finish();
+  EXPECT_EQ(streamed.period_rms_um, whole.period_rms_um);  // same arithmetic, same order
+  EXPECT_EQ(streamed.steady_rms_um, whole.steady_rms_um);
+  EXPECT_EQ(streamed.harmonics_um, whole.harmonics_um);
+  EXPECT_EQ(streamed.nrpe_3sigma_um, whole.nrpe_3sigma_um);
+  EXPECT_EQ(whole.steady_begin, 15000);
+  EXPECT_EQ(whole.period_rms_um.size(), 14u);  // 23456 / 1666.67
+  // A record that stopped at 12000 samples (divergence) keeps no steady window of its own.
+  sa::MetricsAccumulator cut(g, static_cast<std::int64_t>(e.size()), h);
+  cut.add(std::span(e).first(12000), std::span(u).first(12000));
+  const auto m = cut.finish();
+  EXPECT_EQ(m.period_rms_um.size(), 7u);
+  EXPECT_FALSE(m.steady_rms_um.has_value());
+}
+}  // namespace

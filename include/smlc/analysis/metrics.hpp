@@ -132,6 +132,33 @@ struct ControllerMetrics {
                                                 const RecordGeometry& g,
                                                 std::span<const double> harmonics_hz);
 
+/// The same metrics from a record streamed block by block (the simulator's on_block), holding
+/// only the samples of the windows that need them (the last half of the expected record), so a
+/// long run does not keep every sample. compute_metrics() is this class fed in one block.
+/// When the record ends before `expected_samples` (divergence), the window metrics are those of
+/// the samples kept, or nullopt when the windows of the shorter record were not kept.
+class MetricsAccumulator {
+ public:
+  MetricsAccumulator(const RecordGeometry& g, std::int64_t expected_samples,
+                     std::vector<double> harmonics_hz);
+  /// The next samples, in order (e and u of equal length).
+  void add(std::span<const double> e_um, std::span<const double> u_a);
+  [[nodiscard]] std::int64_t samples() const noexcept { return n_; }
+  [[nodiscard]] ControllerMetrics finish() const;
+
+ private:
+  RecordGeometry g_;
+  std::vector<double> harmonics_hz_;
+  std::int64_t n_ = 0;
+  std::int64_t keep_begin_ = 0;
+  std::vector<double> e_kept_, u_kept_;
+  std::int64_t period_ = 0;
+  std::int64_t period_end_ = 0;
+  double period_sum_sq_ = 0, period_min_ = 0, period_max_ = 0;
+  double u_peak_ = 0;
+  std::vector<double> period_rms_, period_p2p_;
+};
+
 /// Fills periods_to_10pct / periods_to_1pct against the baseline's steady RMS.
 void set_periods_to_fraction(ControllerMetrics& m, double baseline_steady_rms_um);
 
