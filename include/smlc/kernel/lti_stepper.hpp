@@ -61,7 +61,12 @@ class DiscreteLtiStepper {
     }
     for (int i = 0; i < n_; ++i) x_[i] = nx[i];
   }
-  void step(Scalar u) noexcept { step(&u); }
+  /// x <- A x + B u for a single input; further inputs (if any) are taken as zero.
+  void step(Scalar u) noexcept {
+    std::array<Scalar, MaxInputs> in{};
+    in[0] = u;
+    step(in.data());
+  }
 
   [[nodiscard]] int states() const noexcept { return n_; }
   [[nodiscard]] int inputs() const noexcept { return m_; }

@@ -37,6 +37,7 @@ class PidController {
     limit_ = Scalar(c.u_limit_a);
     has_limit_ = c.u_limit_a > 0;
     u_hold_ = Scalar(0);
+    s_hold_ = Scalar(0);
     return InitStatus::kOk;
   }
 

@@ -46,10 +46,10 @@ struct SmlcConfig {
   double period_s = 0;  ///< T, the learning period the controller assumes (key period_s)
   double sp_s = 0.0;    ///< kernel span sp of Fig. 4, s; 0 = Dirac kernel (z_i = Phi_i)
   KernelNormalization kernel_normalization = KernelNormalization::kUnitArea;
-  int lead_samples = 0;           ///< phase lead of the update, samples (0 = the paper's law)
-  double boundary_layer = 0.0;    ///< phi of sat(s/phi), um/s (0 = sgn(s), the paper's law)
-  double leakage_per_s = 0.0;     ///< sigma: each coefficient decays at this mean rate, 1/s
-  double u_limit_a = 0.0;         ///< actuator limit |u| <= u_limit_a, A (0 = none)
+  int lead_samples = 0;         ///< phase lead of the update, samples (0 = the paper's law)
+  double boundary_layer = 0.0;  ///< phi of sat(s/phi), um/s (0 = sgn(s), the paper's law)
+  double leakage_per_s = 0.0;   ///< sigma: each coefficient decays at this mean rate, 1/s
+  double u_limit_a = 0.0;       ///< actuator limit |u| <= u_limit_a, A (0 = none)
   bool allow_undersampled_basis = false;  ///< permit d = 2T/N < 2 dt (the paper's Sec. 4 case)
   std::int64_t max_table_entries = std::int64_t{1} << 22;  ///< z table size cap (setup memory)
 };
@@ -107,9 +107,8 @@ class SlidingModeLearningController {
     const double h = config.period_s / config.N;
     sp_over_h_ = config.sp_s / h;
     active_ = basis::max_active(sp_over_h_);
-    norm_scale_ = config.kernel_normalization == KernelNormalization::kPeakOne
-                      ? 0.5 * config.sp_s
-                      : 1.0;
+    norm_scale_ =
+        config.kernel_normalization == KernelNormalization::kPeakOne ? 0.5 * config.sp_s : 1.0;
     coeff_.assign(static_cast<std::size_t>(n_) * Dof, Scalar(0));
     build_table();
     k_ = Scalar(config.K);
@@ -130,7 +129,9 @@ class SlidingModeLearningController {
       sf.fs = Scalar(1.0 / sample_time_s);
       sf.dt = Scalar(sample_time_s);
     }
+    learning_ = kl_dt_ != Scalar(0) || leak_dt_ != Scalar(0);
     fb_hold_.fill(Scalar(0));
+    s_hold_.fill(Scalar(0));
     return InitStatus::kOk;
   }
 
@@ -143,9 +144,12 @@ class SlidingModeLearningController {
     Vec w;
     feedforward(now, w);
     if (!finite) {
-      // Safe output: learned feedforward at the current phase, feedback held; state frozen.
+      // Safe output: learned feedforward at the current phase, feedback held; state frozen
+      // (DESIGN.md section 4). The actuator limit still applies to the safe output.
       for (int d = 0; d < Dof; ++d) {
-        u_out[d] = w[d] + fb_hold_[d];
+        Scalar u = w[d] + fb_hold_[d];
+        if (has_limit_) u = u > limit_ ? limit_ : (u < -limit_ ? -limit_ : u);
+        u_out[d] = u;
         surface_[d].restart_derivative = true;
         if (s_out) (*s_out)[d] = s_hold_[d];
         if (w_out) (*w_out)[d] = w[d];
@@ -175,16 +179,17 @@ class SlidingModeLearningController {
       if (s_out) (*s_out)[d] = s[d];
       if (w_out) (*w_out)[d] = w[d];
     }
-    if (!saturated) adapt(lead_ == 0 ? now : window(true), s);
+    // With K_L = 0 and no leakage nothing is learned: skipping the update keeps the
+    // coefficients exactly zero even when s overflows (0 * inf would be NaN), so the SMLC
+    // stays bit-identical to the PD (DESIGN.md section 2).
+    if (!saturated && learning_) adapt(lead_ == 0 ? now : window(true), s);
     for (int d = 0; d < Dof; ++d) surface_[d].commit(error_um[d], cand[d], saturated);
     clock_.advance();
     return saturated ? StepStatus::kSaturated : StepStatus::kOk;
   }
 
   /// One sample, single degree of freedom. Real-time: yes.
-  [[nodiscard]] StepResult<Scalar> step(Scalar error_um) noexcept
-    requires(Dof == 1)
-  {
+  [[nodiscard]] StepResult<Scalar> step(Scalar error_um) noexcept requires(Dof == 1) {
     Vec e{error_um}, u, s, w;
     const StepStatus st = step(e, u, &s, &w);
     return {u[0], s[0], w[0], st};
@@ -200,7 +205,11 @@ class SlidingModeLearningController {
   }
 
   /// Tells the controller a new period T (spindle speed change, index pulse). The coefficients
-  /// live on the normalised periodic axis and carry over; sp keeps its ratio to h = T/N.
+  /// live on the normalised periodic axis and carry over; sp keeps its ratio to h = T/N; the
+  /// phase is continuous. With peak-one normalisation the z scale (sp/2 of the period given to
+  /// init()) is kept, so that the learned feedforward w~ is continuous across the change.
+  /// Returns false (nothing changed) when T is not positive and finite, or when h = T/N would
+  /// be shorter than dt without allow_undersampled_basis.
   /// Real-time: yes (O(1); from then on z is evaluated in closed form, without the table).
   bool change_period(double period_s) noexcept {
     if (!(period_s > 0) || !std::isfinite(period_s)) return false;
@@ -208,7 +217,6 @@ class SlidingModeLearningController {
     if (!clock_.change_period(dt_, period_s)) return false;
     cfg_.sp_s = sp_over_h_ * period_s / n_;
     cfg_.period_s = period_s;
-    if (cfg_.kernel_normalization == KernelNormalization::kPeakOne) norm_scale_ = 0.5 * cfg_.sp_s;
     leak_dt_ = Scalar(cfg_.leakage_per_s * dt_ * n_ / norm_scale_);
     use_table_ = false;
     return true;
@@ -239,6 +247,13 @@ class SlidingModeLearningController {
   [[nodiscard]] PhaseClock& clock() noexcept { return clock_; }
   [[nodiscard]] const Vec& feedback_hold() const noexcept { return fb_hold_; }
   [[nodiscard]] Vec& feedback_hold() noexcept { return fb_hold_; }
+  /// s of the last good sample (reported on a non-finite input).
+  [[nodiscard]] const Vec& sliding_hold() const noexcept { return s_hold_; }
+  [[nodiscard]] Vec& sliding_hold() noexcept { return s_hold_; }
+  /// The z scale: 1 (unit area) or sp/2 in s (peak one).
+  [[nodiscard]] double normalization_scale() const noexcept { return norm_scale_; }
+  /// sp/h, the kernel span in knot spacings.
+  [[nodiscard]] double span_over_spacing() const noexcept { return sp_over_h_; }
   [[nodiscard]] const SmlcConfig& config() const noexcept { return cfg_; }
   [[nodiscard]] double sample_time_s() const noexcept { return dt_; }
   [[nodiscard]] int active_count() const noexcept { return active_; }
@@ -247,10 +262,10 @@ class SlidingModeLearningController {
 
  private:
   struct Window {
-    int i0;              // wrapped index of the first active shape function
-    const Scalar* z;     // table row (when table mode) or nullptr
-    double x;            // position in units of h (closed form)
-    long j0;             // unwrapped first index (closed form)
+    int i0;           // wrapped index of the first active shape function
+    const Scalar* z;  // table row (when table mode) or nullptr
+    double x;         // position in units of h (closed form)
+    long j0;          // unwrapped first index (closed form)
   };
 
   [[nodiscard]] int wrap(long j) const noexcept {
@@ -331,13 +346,14 @@ class SlidingModeLearningController {
   double sp_over_h_ = 0.0;
   int active_ = 2;
   double norm_scale_ = 1.0;
-  std::vector<Scalar> coeff_;      // c_i, N x Dof, A
-  std::vector<Scalar> table_;      // z per sample phase (rational clock), P x active
-  std::vector<int> row_first_;     // first active index per sample phase
+  std::vector<Scalar> coeff_;   // c_i, N x Dof, A
+  std::vector<Scalar> table_;   // z per sample phase (rational clock), P x active
+  std::vector<int> row_first_;  // first active index per sample phase
   bool use_table_ = false;
   Scalar k_{}, q_{}, kl_dt_{}, inv_phi_{}, leak_dt_{}, limit_{};
   bool boundary_layer_ = false;
   bool has_limit_ = false;
+  bool learning_ = false;  // K_L > 0 or leakage > 0
   std::uint64_t lead_ = 0;
   std::array<SlidingSurface<Scalar>, Dof> surface_{};
   Vec fb_hold_{};

@@ -1,0 +1,201 @@
+#include "smlc/control/validate.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "smlc/control/problem.hpp"
+
+namespace smlc {
+
+std::string format_value(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::string Problem::to_string() const {
+  std::string out = severity == Severity::kWarning ? "warning: " : "";
+  out += key + " = " + value + ": " + message;
+  return out;
+}
+
+bool has_errors(const std::vector<Problem>& problems) noexcept {
+  for (const Problem& p : problems) {
+    if (p.severity == Problem::Severity::kError) return true;
+  }
+  return false;
+}
+
+namespace {
+
+std::vector<Problem> filter(const std::vector<Problem>& problems, Problem::Severity s) {
+  std::vector<Problem> out;
+  for (const Problem& p : problems) {
+    if (p.severity == s) out.push_back(p);
+  }
+  return out;
+}
+
+/// Collects problems under a key prefix.
+class Collector {
+ public:
+  explicit Collector(const std::string& prefix) : prefix_(prefix) {}
+
+  [[nodiscard]] std::string key(const char* field) const {
+    return prefix_.empty() ? std::string(field) : prefix_ + "." + field;
+  }
+  void add(const char* field, std::string value, std::string message,
+           Problem::Severity s = Problem::Severity::kError) {
+    out_.push_back({key(field), std::move(value), std::move(message), s});
+  }
+  /// A non-negative finite quantity (a gain or an option); `what` names it with its unit.
+  bool non_negative(const char* field, double v, const char* unit, const char* what) {
+    if (std::isfinite(v) && v >= 0) return true;
+    add(field, format_value(v),
+        std::string("must be a finite number >= 0 ") + unit + " (" + what + ")");
+    return false;
+  }
+  /// A positive finite quantity.
+  bool positive(const char* field, double v, const char* unit, const char* what) {
+    if (std::isfinite(v) && v > 0) return true;
+    add(field, format_value(v),
+        std::string("must be a finite number > 0 ") + unit + " (" + what + ")");
+    return false;
+  }
+  std::vector<Problem> take() { return std::move(out_); }
+
+ private:
+  std::string prefix_;
+  std::vector<Problem> out_;
+};
+
+bool check_sample_time(std::vector<Problem>& out, double dt) {
+  if (std::isfinite(dt) && dt > 0) return true;
+  out.push_back({"sample_time_s", format_value(dt),
+                 "must be a finite number > 0 s (the controller's sample time dt = 1/fs)",
+                 Problem::Severity::kError});
+  return false;
+}
+
+}  // namespace
+
+std::vector<Problem> errors_of(const std::vector<Problem>& problems) {
+  return filter(problems, Problem::Severity::kError);
+}
+std::vector<Problem> warnings_of(const std::vector<Problem>& problems) {
+  return filter(problems, Problem::Severity::kWarning);
+}
+
+std::string join_problems(const std::vector<Problem>& problems) {
+  std::string out;
+  for (const Problem& p : problems) {
+    if (!out.empty()) out += '\n';
+    out += p.to_string();
+  }
+  return out;
+}
+
+void throw_if_errors(const std::vector<Problem>& problems, const std::string& what) {
+  const std::vector<Problem> errors = errors_of(problems);
+  if (errors.empty()) return;
+  throw std::invalid_argument(what + " (" + std::to_string(errors.size()) +
+                              (errors.size() == 1 ? " problem" : " problems") + "):\n" +
+                              join_problems(errors));
+}
+
+std::vector<Problem> find_problems(const SmlcConfig& c, double sample_time_s,
+                                   const std::string& key_prefix) {
+  Collector col(key_prefix);
+  col.non_negative("K", c.K, "A/(um/s)", "K of Eq. (10), the feedback gain on s");
+  col.non_negative("Lambda", c.Lambda, "1/s", "Lambda of Eq. (8)");
+  col.non_negative("Gamma", c.Gamma, "1/s^2", "Gamma of Eq. (8)");
+  col.non_negative("Q", c.Q, "A", "Q of Eq. (10), the switching gain");
+  col.non_negative("KL", c.KL, "A/um", "K_L of Eq. (13), the learning gain");
+  const bool period_ok =
+      col.positive("period_s", c.period_s, "s", "T, the learning period of Eq. (14)");
+  const bool n_ok = c.N >= 2;
+  if (!n_ok) {
+    col.add("N", std::to_string(c.N),
+            "must be >= 2: the number of independent shape functions on the periodic axis "
+            "(Eq. 14)");
+  }
+  std::vector<Problem> dt_problems;
+  const bool dt_ok = check_sample_time(dt_problems, sample_time_s);
+  if (period_ok && n_ok && dt_ok) {
+    const double h = c.period_s / c.N;
+    // Same 1e-12 relative slack as the kernel's check_config: T/N computed from a T that is a
+    // whole number of samples must not be refused for its last bit.
+    if (h < sample_time_s * (1.0 - 1e-12)) {
+      const std::string rule = "must be <= T/dt = " + format_value(c.period_s / sample_time_s) +
+                               " so that the support d = 2T/N = " + format_value(2.0 * h) +
+                               " s of each shape function spans at least two samples of dt = " +
+                               format_value(sample_time_s) + " s (Eq. 14; the paper's Section 4)";
+      if (c.allow_undersampled_basis) {
+        col.add("N", std::to_string(c.N),
+                rule + "; allowed by allow_undersampled_basis = true, for demonstration only",
+                Problem::Severity::kWarning);
+      } else {
+        col.add("N", std::to_string(c.N),
+                rule + " (set allow_undersampled_basis = true to run it anyway)");
+      }
+    }
+  }
+  if (!std::isfinite(c.sp_s) || c.sp_s < 0) {
+    col.add("sp_s", format_value(c.sp_s),
+            "must be a finite number >= 0 s (the kernel span sp of Fig. 4; 0 = Dirac kernel)");
+  } else if (period_ok && c.sp_s > c.period_s) {
+    col.add("sp_s", format_value(c.sp_s),
+            "must be <= T = " + format_value(c.period_s) +
+                " s (the kernel window of Fig. 4 spans at most one period)");
+  }
+  if (c.sp_s == 0 && c.kernel_normalization == KernelNormalization::kPeakOne) {
+    col.add("kernel_normalization", "peak_one",
+            "needs sp_s > 0 s: a peak-one kernel of span 0 has zero area, so every z_i would "
+            "vanish and nothing would be learned; use unit_area with the Dirac kernel");
+  } else if (c.kernel_normalization != KernelNormalization::kUnitArea &&
+             c.kernel_normalization != KernelNormalization::kPeakOne) {
+    col.add("kernel_normalization", std::to_string(static_cast<int>(c.kernel_normalization)),
+            "must be unit_area or peak_one");
+  }
+  if (c.lead_samples < 0) {
+    col.add("lead_samples", std::to_string(c.lead_samples),
+            "must be >= 0 samples (the phase lead of the update; 0 = the paper's law)");
+  }
+  col.non_negative("boundary_layer", c.boundary_layer, "um/s",
+                   "phi of sat(s/phi); 0 = sgn(s), the paper's law");
+  if (col.non_negative("leakage_per_s", c.leakage_per_s, "1/s",
+                       "the mean decay rate sigma of the coefficients; 0 = no leakage") &&
+      n_ok && dt_ok && c.leakage_per_s > 0 && !(c.leakage_per_s * sample_time_s * c.N < 1.0)) {
+    col.add("leakage_per_s", format_value(c.leakage_per_s),
+            "must be < 1/(N dt) = " + format_value(1.0 / (c.N * sample_time_s)) +
+                " 1/s so that a coefficient's per-sample decay factor 1 - sigma N dt z_i/scale "
+                "stays in (0, 1)");
+  }
+  col.non_negative("u_limit_a", c.u_limit_a, "A", "the actuator limit |u| <= u_limit_a; 0 = none");
+  if (c.max_table_entries < 0) {
+    col.add("max_table_entries", std::to_string(c.max_table_entries),
+            "must be >= 0 entries (the cap of the z table; 0 = always closed form)");
+  }
+  std::vector<Problem> out = col.take();
+  out.insert(out.end(), dt_problems.begin(), dt_problems.end());
+  return out;
+}
+
+std::vector<Problem> find_problems(const PidConfig& c, double sample_time_s,
+                                   const std::string& key_prefix) {
+  Collector col(key_prefix);
+  col.non_negative("K", c.K, "A/(um/s)", "K = K_D of the equivalent PD, Section 3");
+  col.non_negative("Lambda", c.Lambda, "1/s", "Lambda = K_P/K_D");
+  col.non_negative("Gamma", c.Gamma, "1/s^2", "Gamma = K_I/K_D; 0 = the PD");
+  col.non_negative("u_limit_a", c.u_limit_a, "A", "the actuator limit |u| <= u_limit_a; 0 = none");
+  std::vector<Problem> out = col.take();
+  check_sample_time(out, sample_time_s);
+  return out;
+}
+
+}  // namespace smlc
