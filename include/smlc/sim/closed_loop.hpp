@@ -1,0 +1,223 @@
+#pragma once
+/// The closed-loop harness: the one implementation of the simulator's timing convention
+/// (DESIGN.md section 4, docs/simulator.md). At controller tick k (t_k = k dt):
+///   1. the plant output q[k] = C x is read (strictly proper plant: nothing of u[k] in it);
+///   2. the sensor measures it: y[k] = quantise(q[k] + n[k]) delayed by D whole samples
+///      (D = 0: y[k] from q[k]); before D samples have passed the sensor reads 0;
+///   3. the controller computes u[k] from the error e_m[k] = y[k] - q_d[k];
+///   4. the actuator clamps u[k] to its limit (if any) and holds u[k] + d[k] (the disturbance
+///      sampled at t_k) over [t_k, t_k + dt) (ZOH);
+///   5. the plant advances by dt: `substeps` plant steps of dt/substeps with that held input
+///      (plant rate = an integer multiple of the controller rate).
+/// The true error (what metrics report) is e[k] = q[k] - q_d[k], not the measurement.
+///
+/// Everything here is templated on the plant and the controller: no virtual call, no
+/// std::function and no allocation per sample. A plant is any type with
+///   double output() const;  void step(double u, double dt);  void reset();
+/// a controller any type with StepResult<double> step(double e) and reset() (PidController,
+/// SlidingModeLearningController<double, 1>), optionally change_period(double).
+/// Real-time: tick() and run_block() are noexcept and allocation-free.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <concepts>
+#include <cstdint>
+#include <limits>
+
+#include "smlc/kernel/lti_stepper.hpp"
+#include "smlc/kernel/smlc.hpp"
+#include "smlc/kernel/status.hpp"
+
+namespace smlc::sim {
+
+/// A plant the harness can drive: output() = q[k] before this tick's input, step(u, dt)
+/// advances dt with u held.
+template <typename P>
+concept PlantModel = requires(P p, const P& cp, double u) {
+  { cp.output() } -> std::convertible_to<double>;
+  p.step(u, u);
+  p.reset();
+};
+
+/// A controller the harness can drive.
+template <typename C>
+concept ControllerModel = requires(C c, double e) {
+  { c.step(e) } -> std::same_as<StepResult<double>>;
+  c.reset();
+};
+
+/// A discrete LTI plant (SISO, strictly proper: y = C x) on the kernel's DiscreteLtiStepper:
+/// fixed maximum size, fixed-order scalar arithmetic (same bits for a given build).
+template <int MaxStates = 16>
+class LtiPlant {
+ public:
+  using Stepper = DiscreteLtiStepper<double, MaxStates, 1, 1>;
+  /// Copies A, B, C (D must be zero; the caller checks). Returns false when too large.
+  template <typename MatA, typename MatB, typename MatC, typename MatD>
+  bool init(const MatA& a, const MatB& b, const MatC& c, const MatD& d) noexcept {
+    return stepper_.init(a, b, c, d);
+  }
+  [[nodiscard]] double output() const noexcept { return stepper_.output_state_only(0); }
+  /// One plant step; dt is the plant's own (fixed at discretisation) and is not used.
+  void step(double u, double /*dt*/) noexcept { stepper_.step(u); }
+  void reset() noexcept { stepper_.reset(); }
+  [[nodiscard]] int states() const noexcept { return stepper_.states(); }
+  [[nodiscard]] std::array<double, MaxStates>& state() noexcept { return stepper_.state(); }
+  [[nodiscard]] const std::array<double, MaxStates>& state() const noexcept {
+    return stepper_.state();
+  }
+
+ private:
+  Stepper stepper_{};
+};
+
+/// Largest whole-sample sensor delay.
+inline constexpr int kMaxSensorDelaySamples = 63;
+
+/// Sensor: quantisation to a resolution and a whole-sample delay (noise is added by the caller,
+/// from its own seeded generator, before quantisation).
+struct SensorConfig {
+  double resolution_um = 0.0;  ///< quantisation step (mid-tread: r floor(y/r + 1/2)); 0 = none
+  int delay_samples = 0;       ///< whole-sample measurement delay D, 0..kMaxSensorDelaySamples
+};
+
+/// Actuator: a current limit on the controller's command (the input disturbance is added
+/// after the limit: it is a force on the plant, not a command through the amplifier).
+struct ActuatorConfig {
+  double limit_a = 0.0;  ///< |u| <= limit_a, A; 0 = no limit
+};
+
+/// Why a controller's loop was stopped.
+enum class DivergenceCause : std::uint8_t {
+  kNone = 0,
+  kNonFinite = 1,  ///< the error or the command turned NaN/inf
+  kBound = 2,      ///< |e| exceeded the divergence bound
+};
+constexpr const char* to_string(DivergenceCause c) noexcept {
+  switch (c) {
+    case DivergenceCause::kNone:
+      return "none";
+    case DivergenceCause::kNonFinite:
+      return "non_finite";
+    case DivergenceCause::kBound:
+      return "bound";
+  }
+  return "unknown";
+}
+
+/// Values of one tick.
+struct TickValues {
+  double e_um = 0;  ///< true error q[k] - q_d[k]
+  double u_a = 0;   ///< controller command after the actuator limit (without d)
+  double w_a = 0;   ///< learned feedforward w~ (0 for PD/PID)
+  double s = 0;     ///< sliding variable s, um/s
+  double y_um = 0;  ///< the measurement the controller used (after noise, quantiser, delay)
+  StepStatus status = StepStatus::kOk;
+};
+
+/// One closed loop: plant + controller + sensor + actuator, with its divergence state.
+template <PlantModel Plant, ControllerModel Controller>
+struct ClosedLoop {
+  Plant plant{};
+  Controller controller{};
+  int substeps = 1;            ///< plant steps per controller sample
+  double plant_dt_s = 0.0;     ///< dt / substeps (passed to Plant::step)
+  double limit_a = 0.0;        ///< actuator limit (0 = none)
+  double resolution_um = 0.0;  ///< sensor quantisation (0 = none)
+  double inv_resolution = 0.0;
+  int delay = 0;  ///< sensor delay, samples
+  int ring_pos = 0;
+  std::array<double, kMaxSensorDelaySamples + 1> ring{};
+  double bound_um = std::numeric_limits<double>::max();  ///< |e| above this: diverged
+
+  // divergence
+  bool running = true;
+  std::int64_t diverged_tick = -1;
+  DivergenceCause cause = DivergenceCause::kNone;
+
+  /// Sets the sensor and actuator from their configs (no validation: the caller validates).
+  void configure(const SensorConfig& s, const ActuatorConfig& a, int plant_substeps,
+                 double sample_time_s) noexcept {
+    resolution_um = s.resolution_um;
+    inv_resolution = s.resolution_um > 0 ? 1.0 / s.resolution_um : 0.0;
+    delay = s.delay_samples;
+    limit_a = a.limit_a;
+    substeps = plant_substeps;
+    plant_dt_s = sample_time_s / plant_substeps;
+    ring.fill(0.0);
+    ring_pos = 0;
+  }
+
+  /// The sensor: quantise q + n, then delay by `delay` samples.
+  [[nodiscard]] double measure(double q_plus_noise) noexcept {
+    double y = q_plus_noise;
+    if (resolution_um > 0) y = resolution_um * std::floor(y * inv_resolution + 0.5);
+    if (delay == 0) return y;
+    ring[ring_pos] = y;
+    int out = ring_pos - delay;
+    if (out < 0) out += kMaxSensorDelaySamples + 1;
+    ring_pos = ring_pos == kMaxSensorDelaySamples ? 0 : ring_pos + 1;
+    return ring[out];
+  }
+
+  /// One controller tick (steps 1-5 above). d: input disturbance at t_k (A); n: additive
+  /// measurement signal at t_k (um; NaN = dropout); ref: q_d[k] (um).
+  TickValues tick(double d, double n, double ref) noexcept {
+    const double q = plant.output();
+    const double y = measure(q + n);
+    const StepResult<double> r = controller.step(y - ref);
+    double u = r.u;
+    if (limit_a > 0) u = std::clamp(u, -limit_a, limit_a);
+    const double applied = u + d;
+    for (int i = 0; i < substeps; ++i) plant.step(applied, plant_dt_s);
+    return {q - ref, u, r.w, r.s, y, r.status};
+  }
+
+  /// Checks one tick's values: returns false (and records the cause) when the loop diverged.
+  bool check(const TickValues& v, std::int64_t k) noexcept {
+    constexpr double kMax = std::numeric_limits<double>::max();
+    const double ae = std::abs(v.e_um);
+    if (ae <= bound_um && std::abs(v.u_a) <= kMax) return true;
+    running = false;
+    diverged_tick = k;
+    const bool finite = ae <= kMax && std::abs(v.u_a) <= kMax;
+    cause = finite ? DivergenceCause::kBound : DivergenceCause::kNonFinite;
+    return false;
+  }
+};
+
+/// Per-tick output buffers of a block (any may be null: not wanted).
+struct BlockOutputs {
+  double* e_um = nullptr;
+  double* u_a = nullptr;
+  double* w_a = nullptr;
+  double* s = nullptr;
+  double* y_um = nullptr;
+  std::int64_t nonfinite_measurements = 0;  ///< ticks the controller reported kNonFiniteInput
+  std::int64_t saturated = 0;               ///< ticks the kernel reported kSaturated
+};
+
+/// Runs ticks k0 .. k0 + n - 1 of one loop on block inputs d, meas (n values each; either may
+/// be null for zeros) and ref (null: q_d = 0). Stops at the first diverged tick; returns the
+/// number of ticks completed (those whose values are valid; a diverged tick is not counted).
+/// Real-time: yes.
+template <PlantModel Plant, ControllerModel Controller>
+std::int64_t run_block(ClosedLoop<Plant, Controller>& loop, std::int64_t k0, std::int64_t n,
+                       const double* d, const double* meas, const double* ref,
+                       BlockOutputs& out) noexcept {
+  if (!loop.running) return 0;
+  for (std::int64_t i = 0; i < n; ++i) {
+    const TickValues v = loop.tick(d ? d[i] : 0.0, meas ? meas[i] : 0.0, ref ? ref[i] : 0.0);
+    if (!loop.check(v, k0 + i)) return i;
+    if (out.e_um) out.e_um[i] = v.e_um;
+    if (out.u_a) out.u_a[i] = v.u_a;
+    if (out.w_a) out.w_a[i] = v.w_a;
+    if (out.s) out.s[i] = v.s;
+    if (out.y_um) out.y_um[i] = v.y_um;
+    out.nonfinite_measurements += v.status == StepStatus::kNonFiniteInput;
+    out.saturated += v.status == StepStatus::kSaturated;
+  }
+  return n;
+}
+
+}  // namespace smlc::sim
