@@ -1,0 +1,147 @@
+#pragma once
+/// Scenario files -> a validated, fully resolved configuration (DESIGN.md section 6).
+///
+/// One key table (keys.hpp, documented in docs/scenario.md) serves the TOML scenario file,
+/// `--set key=value` on the command line and the `config` written to summary.json; a resolved
+/// configuration (to_json / to_toml) reruns as a scenario and gives the same bytes.
+/// Precedence: defaults < file < --set, for any key.
+///
+/// Validation reports every problem at once, each with the file (and line:column when the key
+/// came from a file), the dotted key, the value at full precision and the rule with its unit.
+/// Real-time: no.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "smlc/control/problem.hpp"
+#include "smlc/kernel/pid.hpp"
+#include "smlc/kernel/smlc.hpp"
+#include "smlc/lti/lti.hpp"
+#include "smlc/plant/vcm.hpp"
+
+namespace smlc::scenario {
+
+/// A problem with its origin: "file:line:column: key = value: rule" (line 0: no position).
+struct ScenarioProblem {
+  Problem problem;
+  std::string file;  ///< the scenario file, "--set", or a plant file
+  int line = 0;      ///< 1-based, 0 = unknown
+  int column = 0;
+  [[nodiscard]] bool is_error() const noexcept {
+    return problem.severity == Problem::Severity::kError;
+  }
+  [[nodiscard]] std::string to_string() const;
+};
+
+/// The plant of a scenario (keys plant.*).
+struct PlantConfig {
+  std::string type = "vcm";  ///< vcm | ss | tf | file
+  VcmParameters vcm{};       ///< type vcm: Table 1, with overrides; vcm.delay_s as configured
+  std::string delay_convention = "table1";  ///< vcm: table1 (88 us literal) | transport
+  DelayModel delay_model = DelayModel::kPade;
+  int pade_order = 3;
+  double delay_s = 0;  ///< the input delay applied (after the convention), s
+  Matrix a, b, c, d;   ///< type ss (or file with A, B, C, D)
+  Vector num, den;     ///< type tf (or file with num, den), highest power first
+  double dt_s = 0;     ///< ss/tf: 0 = continuous (discretised by ZOH), else = 1/fs
+  std::string file;    ///< type file: absolute path of the plant file
+  int substeps = 1;    ///< plant steps per controller sample (plant rate = fs x substeps)
+};
+
+/// The disturbances (keys disturbance.*): Eq. (23) generalised, white input noise, runout.
+struct DisturbanceConfig {
+  double f0_hz = 60.0;    ///< fundamental, Hz (the period of the metrics)
+  double bias_a = 0.001;  ///< Eq. (23): 0.01 x 0.1 A
+  std::vector<int> harmonic_orders{1, 2, 4};
+  std::vector<double> harmonic_amplitudes_a{0.01, 0.005, 0.0025};
+  std::vector<double> harmonic_phases_rad{0, 0, 0};
+  double input_noise_std_a = 0;  ///< white noise on the input, A (standard deviation)
+  std::vector<double> rro_um;    ///< repeatable runout of the track over one period, um
+};
+
+struct SensorConfigS {
+  double noise_std_um = 0;     ///< white measurement noise, um (standard deviation)
+  double quantization_um = 0;  ///< resolution, um (0 = none)
+  int delay_samples = 0;       ///< whole-sample measurement delay
+};
+
+struct ControllerConfig {
+  std::string name;  ///< "pd..." (baseline) or "smlc..." (learning)
+  bool learning = false;
+  PidConfig pid{};    ///< baseline: K, Lambda, Gamma, u_limit_a
+  SmlcConfig smlc{};  ///< learning: every key; sp_s resolved
+};
+
+struct RecordConfig {
+  std::vector<std::string> signals{"e", "u", "w"};  ///< of e, u, w, s, y
+  std::int64_t decimation = 1;
+};
+
+/// A fully resolved, validated scenario.
+struct Scenario {
+  std::string name;
+  std::string description;
+  std::uint64_t seed = 1;
+  double sample_rate_hz = 100e3;
+  double duration_s = 0;                   ///< resolved
+  std::optional<double> duration_periods;  ///< when the duration was given in periods
+  bool allow_undersampled_basis = false;
+  double divergence_bound_factor = 1000;
+  double divergence_bound_um = 0;
+  PlantConfig plant;
+  DisturbanceConfig disturbance;
+  SensorConfigS sensor;
+  double actuator_saturation_a = 0;
+  std::vector<ControllerConfig> controllers;  ///< in name order
+  RecordConfig record;
+  std::string source_file;  ///< the file it was read from ("" for none)
+
+  [[nodiscard]] double period_s() const noexcept { return 1.0 / disturbance.f0_hz; }
+  [[nodiscard]] double sample_time_s() const noexcept { return 1.0 / sample_rate_hz; }
+  [[nodiscard]] std::int64_t ticks() const noexcept;
+  /// The disturbance harmonic frequencies (order x f0), Hz.
+  [[nodiscard]] std::vector<double> harmonic_frequencies_hz() const;
+};
+
+/// Result of loading: the scenario when there is no error, and every problem (errors and
+/// warnings) in the order found.
+struct LoadResult {
+  std::optional<Scenario> scenario;
+  std::vector<ScenarioProblem> problems;
+  [[nodiscard]] bool ok() const noexcept { return scenario.has_value(); }
+  [[nodiscard]] std::string problems_text() const;  ///< one per line
+};
+
+/// Options of loading.
+struct LoadOptions {
+  std::vector<std::string> overrides;  ///< "key=value" (--set), applied in order
+  bool check_closed_loop = true;       ///< build the plant and check each loop's stability
+};
+
+/// Loads a TOML scenario, or a JSON one (a summary.json, whose "config" is used, or a bare
+/// config object): parse, apply overrides, apply defaults, validate, build. Never throws for
+/// bad input: every problem is in the result.
+[[nodiscard]] LoadResult load_scenario(const std::filesystem::path& file,
+                                       const LoadOptions& options = {});
+/// The same from text; `file_label` names it in messages, `base_dir` resolves plant.file.
+[[nodiscard]] LoadResult load_scenario_text(const std::string& text, const std::string& file_label,
+                                            const std::filesystem::path& base_dir,
+                                            const LoadOptions& options = {}, bool json = false);
+
+/// The resolved configuration as JSON text (the `config` of summary.json, keys in table order,
+/// numbers in shortest round-trip form) and as TOML text (a scenario file). Both reload to the
+/// same Scenario.
+[[nodiscard]] std::string to_json(const Scenario& s, int indent = 2);
+[[nodiscard]] std::string to_toml(const Scenario& s);
+
+/// The discrete plant at the controller's sample time / substeps (ZOH; delay as configured).
+/// Throws std::invalid_argument (from the LTI toolkit) on a bad plant.
+[[nodiscard]] StateSpace discrete_plant(const Scenario& s);
+
+/// Keys with a numeric value for sweeps: reads a key's value (nullopt when not numeric or not
+/// set) so that a sweep can name it in its table.
+[[nodiscard]] std::optional<double> numeric_value(const Scenario& s, const std::string& key);
+
+}  // namespace smlc::scenario

@@ -1,0 +1,446 @@
+#include "smlc/scenario/keys.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <sstream>
+
+#include "smlc/control/problem.hpp"
+
+namespace smlc::scenario {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::vector<KeySpec> build_table() {
+  using T = KeyType;
+  std::vector<KeySpec> k;
+  // --- top level
+  k.push_back({"name", T::kString, "-", "the file's name without extension",
+               "scenario name: summary.json's `scenario`"});
+  k.push_back({"description", T::kString, "-", "\"\"", "free text"});
+  k.push_back({"seed", T::kInt, "-", "1",
+               "seed of every random source (stream i draws from derive_seed(seed, i))", 0});
+  k.push_back(
+      {"sample_rate_hz", T::kFloat, "Hz", "100000", "controller sample rate fs", 0, kInf, true});
+  k.push_back({"duration_s", T::kFloat, "s", "none", "run length (give this or duration_periods)",
+               0, kInf, true});
+  k.push_back({"duration_periods", T::kFloat, "periods", "20",
+               "run length in disturbance periods 1/f0 (used when duration_s is not given)", 0,
+               kInf, true});
+  k.push_back({"allow_undersampled_basis", T::kBool, "-", "false",
+               "run a basis whose support d = 2T/N spans fewer than two samples (Eq. 14; the "
+               "paper's Section 4 case) with a warning instead of an error"});
+  k.push_back({"divergence_bound_factor", T::kFloat, "-", "1000",
+               "a controller diverged when |e| exceeds this multiple of the pd baseline's steady "
+               "peak error (DESIGN.md section 4)",
+               0, kInf, true});
+  k.push_back({"divergence_bound_um", T::kFloat, "um", "0",
+               "explicit divergence bound on |e| (0: use divergence_bound_factor)", 0});
+  // --- plant
+  k.push_back({"plant.type",
+               T::kString,
+               "-",
+               "\"vcm\"",
+               "vcm: the paper's VCM, Eq. (22) and Table 1; ss: inline state space (A, B, C, D); "
+               "tf: inline transfer function (num, den); file: A, B, C, D or num, den read from "
+               "plant.file",
+               -kInf,
+               kInf,
+               false,
+               {"vcm", "ss", "tf", "file"}});
+  k.push_back({"plant.k",
+               T::kFloat,
+               "um/(A s^2)",
+               "1.3e8",
+               "gain k of Eq. (22) (Table 1's K)",
+               0,
+               kInf,
+               true,
+               {},
+               "vcm"});
+  k.push_back({"plant.f1_hz",
+               T::kFloat,
+               "Hz",
+               "5200",
+               "first resonance (Table 1)",
+               0,
+               kInf,
+               true,
+               {},
+               "vcm"});
+  k.push_back({"plant.f2_hz",
+               T::kFloat,
+               "Hz",
+               "6100",
+               "second resonance (Table 1)",
+               0,
+               kInf,
+               true,
+               {},
+               "vcm"});
+  k.push_back({"plant.zeta1",
+               T::kFloat,
+               "-",
+               "0.02",
+               "first damping factor (Table 1)",
+               0,
+               kInf,
+               false,
+               {},
+               "vcm"});
+  k.push_back({"plant.zeta2",
+               T::kFloat,
+               "-",
+               "0.01",
+               "second damping factor (Table 1)",
+               0,
+               kInf,
+               false,
+               {},
+               "vcm"});
+  k.push_back({"plant.gamma1",
+               T::kFloat,
+               "-",
+               "-1.2",
+               "residue of the first mode (Table 1)",
+               -kInf,
+               kInf,
+               false,
+               {},
+               "vcm"});
+  k.push_back({"plant.gamma2",
+               T::kFloat,
+               "-",
+               "-0.2",
+               "residue of the second mode (Table 1)",
+               -kInf,
+               kInf,
+               false,
+               {},
+               "vcm"});
+  k.push_back({"plant.delay_s", T::kFloat, "s", "88e-6 (vcm), 0 (ss, tf, file)",
+               "input delay T_d of Eq. (22) as given (before delay_convention)", 0});
+  k.push_back({"plant.delay_convention",
+               T::kString,
+               "-",
+               "\"table1\"",
+               "table1: T_d as Table 1 gives it (includes the 11 kHz ZOH half sample, the "
+               "paper's model literally); transport: T_d minus 0.5/11000 s (the transport part "
+               "alone; the ZOH at fs adds its own half sample)",
+               -kInf,
+               kInf,
+               false,
+               {"table1", "transport"},
+               "vcm"});
+  k.push_back({"plant.delay_model",
+               T::kString,
+               "-",
+               "\"pade\"",
+               "pade: Pade approximant of order pade_order (the paper's choice); exact: whole "
+               "samples plus a fractional ZOH split; none: no delay",
+               -kInf,
+               kInf,
+               false,
+               {"pade", "exact", "none"}});
+  k.push_back({"plant.pade_order", T::kInt, "-", "3", "order of the Pade approximant", 1, 10});
+  k.push_back({"plant.substeps", T::kInt, "-", "1",
+               "plant steps per controller sample (plant rate = fs x substeps)", 1, 1000});
+  k.push_back({"plant.A", T::kMatrix, "-", "", "state matrix (ss)", -kInf, kInf, false, {}, "ss"});
+  k.push_back({"plant.B",
+               T::kMatrix,
+               "-",
+               "",
+               "input matrix, one column: input current in A (ss)",
+               -kInf,
+               kInf,
+               false,
+               {},
+               "ss"});
+  k.push_back({"plant.C",
+               T::kMatrix,
+               "-",
+               "",
+               "output matrix, one row: position in um (ss)",
+               -kInf,
+               kInf,
+               false,
+               {},
+               "ss"});
+  k.push_back({"plant.D",
+               T::kMatrix,
+               "-",
+               "[[0.0]]",
+               "feedthrough; must be 0 (ss)",
+               -kInf,
+               kInf,
+               false,
+               {},
+               "ss"});
+  k.push_back({"plant.num",
+               T::kFloatArray,
+               "-",
+               "",
+               "numerator, highest power first: um per A (tf)",
+               -kInf,
+               kInf,
+               false,
+               {},
+               "tf"});
+  k.push_back({"plant.den",
+               T::kFloatArray,
+               "-",
+               "",
+               "denominator, highest power first (tf)",
+               -kInf,
+               kInf,
+               false,
+               {},
+               "tf"});
+  k.push_back({"plant.dt_s", T::kFloat, "s", "0",
+               "sample time of an inline plant: 0 = continuous (discretised by ZOH at "
+               "fs x substeps), else it must equal 1/(fs x substeps) (ss, tf, file)",
+               0});
+  k.push_back({"plant.file",
+               T::kString,
+               "-",
+               "",
+               "TOML file with A, B, C, D (and dt_s) or num, den (and dt_s), relative to the "
+               "scenario's folder (file)",
+               -kInf,
+               kInf,
+               false,
+               {},
+               "file"});
+  // --- disturbance
+  k.push_back({"disturbance.f0_hz", T::kFloat, "Hz", "60",
+               "fundamental of the input disturbance (Eq. 23's omega); also the period of the "
+               "metrics",
+               0, kInf, true});
+  k.push_back(
+      {"disturbance.bias_a", T::kFloat, "A", "0.001", "constant part (Eq. 23: 0.01 x 0.1)"});
+  k.push_back({"disturbance.harmonic_orders", T::kIntArray, "-", "[1, 2, 4]",
+               "harmonic orders h of the composite sinusoid sum a_h sin(2 pi h f0 t + phi_h)", 1});
+  k.push_back({"disturbance.harmonic_amplitudes_a", T::kFloatArray, "A", "[0.01, 0.005, 0.0025]",
+               "peak amplitude a_h of each harmonic (Eq. 23)"});
+  k.push_back({"disturbance.harmonic_phases_rad", T::kFloatArray, "rad", "zeros",
+               "phase phi_h of each harmonic at t = 0"});
+  k.push_back({"disturbance.input_noise_std_a", T::kFloat, "A", "0",
+               "white noise added to the input (standard deviation)", 0});
+  k.push_back({"disturbance.rro_um", T::kFloatArray, "um", "[]",
+               "repeatable runout: the track position over one period 1/f0 (equally spaced, "
+               "linearly interpolated), the reference the head must follow"});
+  // --- sensor, actuator
+  k.push_back({"sensor.noise_std_um", T::kFloat, "um", "0",
+               "white measurement noise (standard deviation)", 0});
+  k.push_back({"sensor.quantization_um", T::kFloat, "um", "0",
+               "measurement resolution (0 = none; mid-tread rounding)", 0});
+  k.push_back(
+      {"sensor.delay_samples", T::kInt, "samples", "0", "whole-sample measurement delay", 0, 63});
+  k.push_back({"actuator.saturation_a", T::kFloat, "A", "0",
+               "current limit |u| <= saturation_a (0 = none)", 0});
+  // --- record
+  k.push_back({"record.signals",
+               T::kStringArray,
+               "-",
+               "[\"e\", \"u\", \"w\"]",
+               "signals in timeseries.csv and the .mat: e (true error, um), u (command, A), w "
+               "(learned feedforward, A), s (sliding variable, um/s), y (measurement, um)",
+               -kInf,
+               kInf,
+               false,
+               {"e", "u", "w", "s", "y"}});
+  k.push_back({"record.decimation", T::kInt, "-", "1",
+               "record every n-th sample (metrics always use every sample)", 1});
+  // --- controllers
+  const auto common = [&](std::string_view prefix) {
+    const bool smlc = prefix == "controllers.<smlc*>.";
+    auto key = [&](std::string_view leaf) {
+      static std::deque<std::string> storage;  // deque: elements never move (views stay valid)
+      storage.push_back(std::string(prefix) + std::string(leaf));
+      return std::string_view(storage.back());
+    };
+    k.push_back({key("K"), T::kFloat, "A/(um/s)", "", "K of Eq. (10) (= K_D), required", 0});
+    k.push_back(
+        {key("Lambda"), T::kFloat, "1/s", "", "Lambda of Eq. (8) (= K_P/K_D), required", 0});
+    k.push_back({key("Gamma"), T::kFloat, "1/s^2", "0", "Gamma of Eq. (8) (= K_I/K_D)", 0});
+    k.push_back({key("u_limit_a"), T::kFloat, "A", "actuator.saturation_a",
+                 "the controller's own limit: integral (and learning) frozen while saturated", 0});
+    if (!smlc) return;
+    k.push_back({key("Q"), T::kFloat, "A", "0", "switching gain Q of Eq. (10)", 0});
+    k.push_back({key("KL"), T::kFloat, "A/um", "", "learning gain K_L of Eq. (13), required", 0});
+    k.push_back({key("N"), T::kInt, "-", "",
+                 "independent shape functions on the period (Eq. 14: h = T/N, d = 2h), required",
+                 2});
+    k.push_back({key("period_s"), T::kFloat, "s", "1/disturbance.f0_hz",
+                 "the learning period T the controller assumes", 0, kInf, true});
+    k.push_back({key("sp_s"), T::kFloat, "s", "0 (or from sp_over_h)",
+                 "kernel span sp of Fig. 4 (0 = Dirac kernel)", 0});
+    k.push_back({key("sp_over_h"), T::kFloat, "-", "none",
+                 "kernel span in knot spacings h = T/N (instead of sp_s)", 0});
+    k.push_back({key("kernel_normalization"),
+                 T::kString,
+                 "-",
+                 "\"unit_area\"",
+                 "unit_area (integral of the kernel = 1) or peak_one (scales K_L by (sp/2)^2)",
+                 -kInf,
+                 kInf,
+                 false,
+                 {"unit_area", "peak_one"}});
+    k.push_back({key("lead_samples"), T::kInt, "samples", "0",
+                 "phase lead of the update (0 = the paper's law; DESIGN.md section 2)", 0});
+    k.push_back({key("boundary_layer"), T::kFloat, "um/s", "0",
+                 "phi of sat(s/phi) instead of sgn(s) (0 = sgn, the paper's law)", 0});
+    k.push_back({key("leakage_per_s"), T::kFloat, "1/s", "0",
+                 "coefficient leakage sigma (0 = none, the paper's law)", 0});
+  };
+  common("controllers.<pd*>.");
+  common("controllers.<smlc*>.");
+  return k;
+}
+
+std::string_view last_component(std::string_view key) {
+  const auto dot = key.rfind('.');
+  return dot == std::string_view::npos ? key : key.substr(dot + 1);
+}
+std::string_view parent(std::string_view key) {
+  const auto dot = key.rfind('.');
+  return dot == std::string_view::npos ? std::string_view() : key.substr(0, dot);
+}
+
+// The table form of a concrete key: controllers.NAME.leaf -> controllers.<pd*>.leaf etc.
+std::string generic_key(std::string_view key) {
+  constexpr std::string_view kCtl = "controllers.";
+  if (key.substr(0, kCtl.size()) != kCtl) return std::string(key);
+  const std::string_view rest = key.substr(kCtl.size());
+  const auto dot = rest.find('.');
+  if (dot == std::string_view::npos) return std::string(key);
+  const std::string_view name = rest.substr(0, dot);
+  const std::string_view leaf = rest.substr(dot + 1);
+  const char* kind = name.substr(0, 4) == "smlc" ? "<smlc*>"
+                     : name.substr(0, 2) == "pd" ? "<pd*>"
+                                                 : nullptr;
+  if (!kind) return std::string(key);
+  return std::string(kCtl) + kind + "." + std::string(leaf);
+}
+
+}  // namespace
+
+std::string_view to_string(KeyType t) noexcept {
+  switch (t) {
+    case KeyType::kBool:
+      return "boolean";
+    case KeyType::kInt:
+      return "integer";
+    case KeyType::kFloat:
+      return "number";
+    case KeyType::kString:
+      return "string";
+    case KeyType::kIntArray:
+      return "array of integers";
+    case KeyType::kFloatArray:
+      return "array of numbers";
+    case KeyType::kStringArray:
+      return "array of strings";
+    case KeyType::kMatrix:
+      return "array of rows of numbers";
+  }
+  return "unknown";
+}
+
+const std::vector<KeySpec>& key_table() {
+  static const std::vector<KeySpec> table = build_table();
+  return table;
+}
+
+const KeySpec* find_key(std::string_view key) {
+  const std::string g = generic_key(key);
+  for (const KeySpec& s : key_table()) {
+    if (s.key == g) return &s;
+  }
+  return nullptr;
+}
+
+int edit_distance(std::string_view a, std::string_view b) {
+  std::vector<int> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = static_cast<int>(j);
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = static_cast<int>(i);
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const int sub = prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string suggest_key(std::string_view unknown) {
+  const std::string g = generic_key(unknown);
+  const std::string_view leaf = last_component(g);
+  const std::string_view par = parent(g);
+  std::string best;
+  int best_d = 1 << 30;
+  for (const KeySpec& s : key_table()) {
+    if (parent(s.key) != par) continue;
+    const int d = edit_distance(leaf, last_component(s.key));
+    if (d < best_d) {
+      best_d = d;
+      best = std::string(last_component(s.key));
+    }
+  }
+  const int limit = std::max(2, static_cast<int>(leaf.size()) / 2);
+  if (!best.empty() && best_d <= limit) {
+    return std::string(parent(unknown)).empty() ? best : std::string(parent(unknown)) + "." + best;
+  }
+  // A key in the wrong table ("f1_hz" at the top level): the whole key, case-insensitively.
+  best.clear();
+  best_d = 1 << 30;
+  for (const KeySpec& s : key_table()) {
+    if (s.key.find('<') != std::string_view::npos) continue;
+    const int d = std::min(edit_distance(g, s.key), edit_distance(leaf, last_component(s.key)));
+    if (d < best_d) {
+      best_d = d;
+      best = std::string(s.key);
+    }
+  }
+  return best_d <= limit ? best : std::string();
+}
+
+std::string range_rule(const KeySpec& s) {
+  const std::string unit = s.unit == "-" ? "" : " " + std::string(s.unit);
+  const bool has_lo = std::isfinite(s.lo);
+  const bool has_hi = std::isfinite(s.hi);
+  if (has_lo && has_hi) {
+    return "must be in [" + format_value(s.lo) + ", " + format_value(s.hi) + "]" + unit;
+  }
+  if (has_lo)
+    return std::string("must be ") + (s.lo_open ? "> " : ">= ") + format_value(s.lo) + unit;
+  if (has_hi) return "must be <= " + format_value(s.hi) + unit;
+  return "must be finite" + unit;
+}
+
+std::string key_table_markdown() {
+  std::ostringstream o;
+  o << "| key | type | unit | default | allowed | meaning |\n";
+  o << "|---|---|---|---|---|---|\n";
+  for (const KeySpec& s : key_table()) {
+    std::string allowed;
+    if (!s.choices.empty()) {
+      for (std::size_t i = 0; i < s.choices.size(); ++i) {
+        allowed += (i ? ", " : "") + std::string("`") + std::string(s.choices[i]) + "`";
+      }
+    } else if (s.type != KeyType::kString && s.type != KeyType::kBool &&
+               s.type != KeyType::kMatrix) {
+      allowed = range_rule(s).substr(std::string("must be ").size());
+    }
+    std::string doc(s.doc);
+    if (!s.applies_to.empty()) doc += " [plant.type = " + std::string(s.applies_to) + "]";
+    o << "| `" << s.key << "` | " << to_string(s.type) << " | " << s.unit << " | "
+      << (s.default_text.empty() ? "(required)" : std::string(s.default_text)) << " | " << allowed
+      << " | " << doc << " |\n";
+  }
+  return o.str();
+}
+
+}  // namespace smlc::scenario

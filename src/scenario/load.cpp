@@ -1,0 +1,857 @@
+// Scenario loading: parse (TOML or JSON) -> raw tree with positions -> overrides -> key check
+// -> typed values with defaults -> cross-key rules -> plant and closed-loop checks.
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "detail.hpp"
+#include "smlc/analysis/loop_response.hpp"
+#include "smlc/control/validate.hpp"
+#include "smlc/io/files.hpp"
+#include "smlc/scenario/keys.hpp"
+#include "smlc/scenario/scenario.hpp"
+
+namespace smlc::scenario {
+
+using json = nlohmann::json;
+namespace fs = std::filesystem;
+
+std::string ScenarioProblem::to_string() const {
+  std::string out = file;
+  if (line > 0) out += ":" + std::to_string(line) + ":" + std::to_string(column);
+  if (!out.empty()) out += ": ";
+  if (problem.key.empty()) {
+    return out + (problem.severity == Problem::Severity::kWarning ? "warning: " : "") +
+           problem.message;
+  }
+  return out + problem.to_string();
+}
+
+std::string LoadResult::problems_text() const {
+  std::string out;
+  for (const auto& p : problems) out += p.to_string() + "\n";
+  return out;
+}
+
+std::int64_t Scenario::ticks() const noexcept {
+  return static_cast<std::int64_t>(std::llround(duration_s * sample_rate_hz));
+}
+
+std::vector<double> Scenario::harmonic_frequencies_hz() const {
+  std::vector<double> f;
+  for (int h : disturbance.harmonic_orders) f.push_back(h * disturbance.f0_hz);
+  return f;
+}
+
+namespace detail {
+
+std::string value_text(const json& v) {
+  if (v.is_number_float()) return format_value(v.get<double>());
+  if (v.is_number_integer()) return std::to_string(v.get<std::int64_t>());
+  if (v.is_number_unsigned()) return std::to_string(v.get<std::uint64_t>());
+  if (v.is_array()) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + value_text(v[i]);
+    return out + "]";
+  }
+  if (v.is_object()) return "{...}";
+  return v.dump();
+}
+
+namespace {
+
+// --- raw trees: nested JSON objects, with the position of every leaf
+
+json from_toml(const toml::node& n, const std::string& path, Positions& pos) {
+  const auto& src = n.source();
+  if (src.begin.line > 0) {
+    pos[path] = {static_cast<int>(src.begin.line), static_cast<int>(src.begin.column)};
+  }
+  if (const auto* t = n.as_table()) {
+    json o = json::object();
+    for (const auto& [k, v] : *t) {
+      const std::string key(k.str());
+      const std::string sub = path.empty() ? key : path + "." + key;
+      const auto& ks = k.source();
+      if (ks.begin.line > 0) {
+        pos[sub] = {static_cast<int>(ks.begin.line), static_cast<int>(ks.begin.column)};
+      }
+      o[key] = from_toml(v, sub, pos);
+      if (ks.begin.line > 0) {
+        pos[sub] = {static_cast<int>(ks.begin.line), static_cast<int>(ks.begin.column)};
+      }
+    }
+    return o;
+  }
+  if (const auto* a = n.as_array()) {
+    json arr = json::array();
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      Positions ignore;
+      arr.push_back(from_toml(*a->get(i), path, ignore));
+    }
+    return arr;
+  }
+  if (const auto* v = n.as_integer()) return json(v->get());
+  if (const auto* v = n.as_floating_point()) return json(v->get());
+  if (const auto* v = n.as_boolean()) return json(v->get());
+  if (const auto* v = n.as_string()) return json(v->get());
+  return json("<a date or time>");
+}
+
+}  // namespace
+
+bool parse_text(const std::string& text, const std::string& label, bool is_json, json& out,
+                Positions& pos, std::vector<ScenarioProblem>& problems) {
+  if (is_json) {
+    try {
+      out = json::parse(text);
+    } catch (const json::parse_error& e) {
+      problems.push_back({{"", "", std::string("cannot be parsed as JSON: ") + e.what()}, label});
+      return false;
+    }
+    if (!out.is_object()) {
+      problems.push_back(
+          {{"", "", "must hold a JSON object (a scenario or a summary.json)"}, label});
+      return false;
+    }
+    // A summary.json: its resolved configuration.
+    if (out.contains("schema_version") && out.contains("config") && out["config"].is_object()) {
+      json cfg = out["config"];
+      out = cfg;
+    }
+    return true;
+  }
+  try {
+    toml::table t = toml::parse(text, label);
+    out = from_toml(t, "", pos);
+    return true;
+  } catch (const toml::parse_error& e) {
+    problems.push_back(
+        {{"", "", std::string("cannot be parsed as TOML: ") + std::string(e.description())},
+         label,
+         static_cast<int>(e.source().begin.line),
+         static_cast<int>(e.source().begin.column)});
+    return false;
+  }
+}
+
+json parse_override_value(const std::string& text) {
+  try {
+    toml::table t = toml::parse("v = " + text);
+    Positions ignore;
+    const json j = from_toml(t, "", ignore);
+    if (j.contains("v")) return j["v"];
+  } catch (const toml::parse_error&) {
+  }
+  return json(text);  // a bare word: a string (--set plant.type=ss)
+}
+
+}  // namespace detail
+
+}  // namespace smlc::scenario
+
+namespace smlc::scenario {
+namespace {
+
+using detail::Positions;
+using detail::value_text;
+
+bool starts_with(std::string_view s, std::string_view p) { return s.substr(0, p.size()) == p; }
+
+std::string article(std::string_view noun) {
+  return std::string(std::string_view("aeiou").find(noun[0]) != std::string_view::npos ? "an "
+                                                                                       : "a ") +
+         std::string(noun);
+}
+
+// The doc of a key up to its first ':' or ';' (a short "what it is" for messages).
+std::string short_doc(const KeySpec& s) {
+  std::string d(s.doc);
+  const auto cut = d.find_first_of(":;");
+  if (cut != std::string::npos) d = d.substr(0, cut);
+  return d;
+}
+
+bool type_ok(KeyType t, const json& v) {
+  auto all = [&](auto pred) { return v.is_array() && std::all_of(v.begin(), v.end(), pred); };
+  switch (t) {
+    case KeyType::kBool:
+      return v.is_boolean();
+    case KeyType::kInt:
+      return v.is_number_integer();
+    case KeyType::kFloat:
+      return v.is_number();
+    case KeyType::kString:
+      return v.is_string();
+    case KeyType::kIntArray:
+      return all([](const json& x) { return x.is_number_integer(); });
+    case KeyType::kFloatArray:
+      return all([](const json& x) { return x.is_number(); });
+    case KeyType::kStringArray:
+      return all([](const json& x) { return x.is_string(); });
+    case KeyType::kMatrix:
+      return all([](const json& row) {
+        return row.is_array() &&
+               std::all_of(row.begin(), row.end(), [](const json& x) { return x.is_number(); });
+      });
+  }
+  return false;
+}
+
+const std::set<std::string> kTables = {"plant",    "disturbance", "sensor",
+                                       "actuator", "record",      "controllers"};
+
+class Loader {
+ public:
+  Loader(std::string label, fs::path base_dir)
+      : label_(std::move(label)), base_(std::move(base_dir)) {}
+
+  std::vector<ScenarioProblem> problems;
+  json tree = json::object();
+  Positions pos;
+
+  void add(const std::string& key, const std::string& value, const std::string& message,
+           Problem::Severity sev = Problem::Severity::kError) {
+    ScenarioProblem p{{key, value, message, sev}, label_};
+    if (overridden_.count(key)) {
+      p.file = "--set";
+    } else {
+      // The key's own position, else its nearest table's.
+      std::string k = key;
+      while (!k.empty()) {
+        if (auto it = pos.find(k); it != pos.end()) {
+          p.line = it->second.first;
+          p.column = it->second.second;
+          break;
+        }
+        const auto dot = k.rfind('.');
+        k = dot == std::string::npos ? "" : k.substr(0, dot);
+      }
+    }
+    problems.push_back(std::move(p));
+  }
+
+  void apply_override(const std::string& kv) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      problems.push_back({{"", "",
+                           "--set \"" + kv +
+                               "\": must be key=value (for example --set "
+                               "controllers.smlc.KL=1e-3)"},
+                          "--set"});
+      return;
+    }
+    std::string key = kv.substr(0, eq);
+    key.erase(key.find_last_not_of(" \t") + 1);
+    std::string text = kv.substr(eq + 1);
+    text.erase(0, text.find_first_not_of(" \t"));
+    json* node = &tree;
+    std::string path;
+    std::size_t start = 0;
+    while (true) {
+      const auto dot = key.find('.', start);
+      const std::string part = key.substr(start, dot == std::string::npos ? dot : dot - start);
+      path = path.empty() ? part : path + "." + part;
+      if (part.empty()) {
+        problems.push_back({{key, text, "--set: empty component in the dotted key"}, "--set"});
+        return;
+      }
+      if (dot == std::string::npos) {
+        (*node)[part] = detail::parse_override_value(text);
+        overridden_.insert(key);
+        return;
+      }
+      json& next = (*node)[part];
+      if (next.is_null()) next = json::object();
+      if (!next.is_object()) {
+        problems.push_back({{key, text, "--set: " + path + " is a value, not a table"}, "--set"});
+        return;
+      }
+      node = &next;
+      start = dot + 1;
+    }
+  }
+
+  void check_keys(const json& node, const std::string& path) {
+    for (const auto& [k, v] : node.items()) {
+      const std::string full = path.empty() ? k : path + "." + k;
+      if (path == "controllers") {
+        if (!v.is_object()) {
+          add(full, value_text(v), "must be a table of controller keys ([controllers." + k + "])");
+          bad_.insert(full);
+        } else if (!starts_with(k, "pd") && !starts_with(k, "smlc")) {
+          add(full, "{...}",
+              "controller names must start with pd (a baseline) or smlc (a learning "
+              "controller)");
+          bad_.insert(full);
+        } else {
+          check_keys(v, full);
+        }
+        continue;
+      }
+      if (v.is_object()) {
+        if (path.empty() && kTables.count(k)) {
+          check_keys(v, full);
+        } else {
+          unknown(full, "{...}", "unknown table");
+        }
+        continue;
+      }
+      const KeySpec* spec = find_key(full);
+      if (!spec) {
+        if (starts_with(full, "controllers.") && !starts_with(full, "controllers.smlc") &&
+            find_key("controllers.smlc." + k)) {
+          add(full, value_text(v),
+              "applies to learning controllers only (names starting with smlc); a baseline "
+              "(pd*) takes K, Lambda, Gamma, u_limit_a");
+          bad_.insert(full);
+        } else {
+          unknown(full, value_text(v), "unknown key");
+        }
+        continue;
+      }
+      if (!type_ok(spec->type, v)) {
+        add(full, value_text(v),
+            "must be " + article(to_string(spec->type)) +
+                (spec->unit == "-" ? "" : " (" + std::string(spec->unit) + ")") + " (" +
+                short_doc(*spec) + ")");
+        bad_.insert(full);
+        continue;
+      }
+      check_range(*spec, full, v);
+    }
+  }
+
+  // --- typed access (defaults for absent or bad keys)
+  [[nodiscard]] const json* find(const std::string& key) const {
+    const json* node = &tree;
+    std::size_t start = 0;
+    while (true) {
+      const auto dot = key.find('.', start);
+      const std::string part = key.substr(start, dot == std::string::npos ? dot : dot - start);
+      if (!node->is_object() || !node->contains(part)) return nullptr;
+      node = &(*node)[part];
+      if (dot == std::string::npos) return node;
+      start = dot + 1;
+    }
+  }
+  [[nodiscard]] bool given(const std::string& key) const { return find(key) != nullptr; }
+  [[nodiscard]] bool usable(const std::string& key) const { return given(key) && !bad_.count(key); }
+  double num(const std::string& key, double def) const {
+    return usable(key) ? find(key)->get<double>() : def;
+  }
+  std::int64_t integer(const std::string& key, std::int64_t def) const {
+    return usable(key) ? find(key)->get<std::int64_t>() : def;
+  }
+  bool boolean(const std::string& key, bool def) const {
+    return usable(key) ? find(key)->get<bool>() : def;
+  }
+  std::string str(const std::string& key, const std::string& def) const {
+    return usable(key) ? find(key)->get<std::string>() : def;
+  }
+  template <typename T>
+  std::vector<T> list(const std::string& key, std::vector<T> def) const {
+    return usable(key) ? find(key)->get<std::vector<T>>() : def;
+  }
+  Matrix matrix(const std::string& key, bool& ok) {
+    ok = false;
+    if (!usable(key)) return {};
+    const json& m = *find(key);
+    const std::size_t rows = m.size();
+    const std::size_t cols = rows ? m[0].size() : 0;
+    for (const auto& r : m) {
+      if (r.size() != cols) {
+        add(key, value_text(m), "every row must have the same length");
+        return {};
+      }
+    }
+    Matrix out(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
+    for (std::size_t i = 0; i < rows; ++i) {
+      for (std::size_t j = 0; j < cols; ++j) out(i, j) = m[i][j].get<double>();
+    }
+    ok = true;
+    return out;
+  }
+  void mark_bad(const std::string& key) { bad_.insert(key); }
+  [[nodiscard]] bool is_bad(const std::string& key) const { return bad_.count(key) > 0; }
+  [[nodiscard]] const std::string& label() const { return label_; }
+  [[nodiscard]] const fs::path& base() const { return base_; }
+
+ private:
+  void unknown(const std::string& full, const std::string& value, const std::string& what) {
+    const std::string hint = suggest_key(full);
+    add(full, value, what + (hint.empty() ? "" : " (did you mean " + hint + "?)"));
+    bad_.insert(full);
+  }
+
+  void check_range(const KeySpec& spec, const std::string& key, const json& v) {
+    if (!spec.choices.empty()) {
+      const auto check_one = [&](const json& x) {
+        const std::string sv = x.get<std::string>();
+        if (std::find(spec.choices.begin(), spec.choices.end(), sv) != spec.choices.end()) {
+          return true;
+        }
+        std::string list;
+        for (std::size_t i = 0; i < spec.choices.size(); ++i) {
+          list += (i ? ", " : "") + std::string(spec.choices[i]);
+        }
+        add(key, value_text(v), "must be one of " + list + " (" + short_doc(spec) + ")");
+        bad_.insert(key);
+        return false;
+      };
+      if (v.is_array()) {
+        for (const auto& x : v) {
+          if (!check_one(x)) return;
+        }
+      } else {
+        check_one(v);
+      }
+      return;
+    }
+    // Controller gains: the control library's find_problems states their rules.
+    if (starts_with(key, "controllers.")) return;
+    const auto in_range = [&](double x) {
+      return std::isfinite(x) && (spec.lo_open ? x > spec.lo : x >= spec.lo) && x <= spec.hi;
+    };
+    bool ok = true;
+    if (v.is_number()) {
+      ok = in_range(v.get<double>());
+    } else if (v.is_array()) {
+      for (const auto& x : v) {
+        if (x.is_number() && !in_range(x.get<double>())) ok = false;
+        if (x.is_array()) {
+          for (const auto& y : x) ok = ok && in_range(y.get<double>());
+        }
+      }
+    }
+    if (!ok) {
+      add(key, value_text(v),
+          range_rule(spec) + (v.is_array() ? " (every entry; " : " (") + short_doc(spec) + ")");
+      bad_.insert(key);
+    }
+  }
+
+  std::string label_;
+  fs::path base_;
+  std::set<std::string> overridden_;
+  std::set<std::string> bad_;
+};
+
+}  // namespace
+}  // namespace smlc::scenario
+
+namespace smlc::scenario {
+namespace {
+
+using Sev = Problem::Severity;
+
+void read_plant_file(Loader& L, PlantConfig& p) {
+  fs::path file = p.file;
+  if (file.is_relative()) file = L.base() / file;
+  std::error_code ec;
+  const fs::path abs = fs::weakly_canonical(file, ec);
+  p.file = (ec ? file : abs).string();
+  std::string text;
+  try {
+    text = io::read_text_file(p.file);
+  } catch (const std::invalid_argument& e) {
+    L.add("plant.file", "\"" + p.file + "\"", std::string("cannot be read: ") + e.what());
+    return;
+  }
+  Loader sub(p.file, L.base());
+  json tree;
+  if (!detail::parse_text(text, p.file, fs::path(p.file).extension() == ".json", tree, sub.pos,
+                          L.problems)) {
+    return;
+  }
+  sub.tree = json::object();
+  sub.tree["plant"] = tree;
+  // Offsets: the file's keys are written without the plant. prefix.
+  Positions shifted;
+  for (const auto& [k, v] : sub.pos) shifted["plant." + k] = v;
+  sub.pos = shifted;
+  static const std::set<std::string> allowed = {"A", "B", "C", "D", "num", "den", "dt_s"};
+  for (const auto& [k, v] : tree.items()) {
+    if (!allowed.count(k)) {
+      sub.add("plant." + k, value_text(v),
+              "unknown key in a plant file (allowed: A, B, C, D, num, den, dt_s)");
+      sub.mark_bad("plant." + k);
+    }
+  }
+  sub.check_keys(sub.tree, "");
+  bool ok = false;
+  if (sub.given("plant.A")) {
+    p.a = sub.matrix("plant.A", ok);
+    p.b = sub.matrix("plant.B", ok);
+    p.c = sub.matrix("plant.C", ok);
+    p.d = sub.given("plant.D") ? sub.matrix("plant.D", ok) : Matrix::Zero(1, 1);
+    p.type = "file";
+  } else if (sub.given("plant.num")) {
+    const auto num = sub.list<double>("plant.num", {});
+    const auto den = sub.list<double>("plant.den", {});
+    p.num = Eigen::Map<const Vector>(num.data(), static_cast<Eigen::Index>(num.size()));
+    p.den = Eigen::Map<const Vector>(den.data(), static_cast<Eigen::Index>(den.size()));
+  } else {
+    sub.add("", "", "a plant file must give A, B, C (and D) or num and den");
+  }
+  p.dt_s = sub.num("plant.dt_s", 0.0);
+  L.problems.insert(L.problems.end(), sub.problems.begin(), sub.problems.end());
+}
+
+PlantConfig build_plant(Loader& L) {
+  PlantConfig p;
+  p.type = L.str("plant.type", "vcm");
+  // Keys of another plant type are errors, not silently ignored.
+  for (const KeySpec& spec : key_table()) {
+    if (spec.applies_to.empty() || !starts_with(spec.key, "plant.")) continue;
+    const std::string key(spec.key);
+    if (!L.given(key) || L.is_bad(key)) continue;
+    const bool applies =
+        spec.applies_to == p.type || (key == "plant.dt_s" && (p.type == "ss" || p.type == "tf"));
+    if (!applies) {
+      L.add(key, value_text(*L.find(key)),
+            "applies only to plant.type = " + std::string(spec.applies_to) + " (plant.type is \"" +
+                p.type + "\")");
+      L.mark_bad(key);
+    }
+  }
+  const VcmParameters def;
+  p.vcm.gain = L.num("plant.k", def.gain);
+  p.vcm.f1_hz = L.num("plant.f1_hz", def.f1_hz);
+  p.vcm.f2_hz = L.num("plant.f2_hz", def.f2_hz);
+  p.vcm.zeta1 = L.num("plant.zeta1", def.zeta1);
+  p.vcm.zeta2 = L.num("plant.zeta2", def.zeta2);
+  p.vcm.gamma1 = L.num("plant.gamma1", def.gamma1);
+  p.vcm.gamma2 = L.num("plant.gamma2", def.gamma2);
+  p.delay_convention = L.str("plant.delay_convention", "table1");
+  const double given_delay = L.num("plant.delay_s", p.type == "vcm" ? def.delay_s : 0.0);
+  p.vcm.delay_s = given_delay;
+  p.delay_s = given_delay;
+  if (p.type == "vcm" && p.delay_convention == "transport") {
+    const double zoh = 0.5 / 11000.0;
+    p.delay_s = given_delay - zoh;
+    if (!(p.delay_s >= 0)) {
+      L.add("plant.delay_s", format_value(given_delay),
+            "must be >= " + format_value(zoh) +
+                " s with delay_convention = \"transport\" (Table 1's 11 kHz ZOH half sample is "
+                "subtracted from it)");
+      p.delay_s = 0;
+    }
+  }
+  const std::string model = L.str("plant.delay_model", "pade");
+  p.delay_model = parse_delay_model(model);
+  p.pade_order = static_cast<int>(L.integer("plant.pade_order", 3));
+  p.substeps = static_cast<int>(L.integer("plant.substeps", 1));
+  bool ok = false;
+  if (p.type == "ss") {
+    for (const char* m : {"plant.A", "plant.B", "plant.C"}) {
+      if (!L.given(m)) L.add(m, "(missing)", "required with plant.type = \"ss\" (a matrix)");
+    }
+    p.a = L.matrix("plant.A", ok);
+    p.b = L.matrix("plant.B", ok);
+    p.c = L.matrix("plant.C", ok);
+    p.d = L.given("plant.D") ? L.matrix("plant.D", ok) : Matrix::Zero(1, 1);
+  } else if (p.type == "tf") {
+    for (const char* m : {"plant.num", "plant.den"}) {
+      if (!L.given(m)) L.add(m, "(missing)", "required with plant.type = \"tf\" (an array)");
+    }
+    const auto num = L.list<double>("plant.num", {});
+    const auto den = L.list<double>("plant.den", {});
+    p.num = Eigen::Map<const Vector>(num.data(), static_cast<Eigen::Index>(num.size()));
+    p.den = Eigen::Map<const Vector>(den.data(), static_cast<Eigen::Index>(den.size()));
+  } else if (p.type == "file") {
+    if (!L.given("plant.file")) {
+      L.add("plant.file", "(missing)", "required with plant.type = \"file\" (a path)");
+    } else if (L.usable("plant.file")) {
+      p.file = L.str("plant.file", "");
+      read_plant_file(L, p);
+    }
+  }
+  if (p.type != "file") p.dt_s = L.num("plant.dt_s", 0.0);
+  return p;
+}
+
+ControllerConfig build_controller(Loader& L, const std::string& name, const Scenario& s) {
+  ControllerConfig c;
+  c.name = name;
+  c.learning = starts_with(name, "smlc");
+  const std::string pre = "controllers." + name + ".";
+  const auto required = [&](const char* leaf, const char* what) {
+    if (!L.given(pre + leaf)) {
+      L.add(pre + leaf, "(missing)", std::string("required: ") + what);
+      L.mark_bad(pre + leaf);
+    }
+  };
+  required("K", "K of Eq. (10) (= K_D), A/(um/s)");
+  required("Lambda", "Lambda of Eq. (8) (= K_P/K_D), 1/s");
+  const double limit = L.num(pre + "u_limit_a", s.actuator_saturation_a);
+  if (!c.learning) {
+    c.pid.K = L.num(pre + "K", 0.0);
+    c.pid.Lambda = L.num(pre + "Lambda", 0.0);
+    c.pid.Gamma = L.num(pre + "Gamma", 0.0);
+    c.pid.u_limit_a = limit;
+    return c;
+  }
+  required("KL", "the learning gain K_L of Eq. (13), A/um");
+  required("N", "the number of shape functions on the period (Eq. 14)");
+  SmlcConfig& k = c.smlc;
+  k.K = L.num(pre + "K", 0.0);
+  k.Lambda = L.num(pre + "Lambda", 0.0);
+  k.Gamma = L.num(pre + "Gamma", 0.0);
+  k.Q = L.num(pre + "Q", 0.0);
+  k.KL = L.num(pre + "KL", 0.0);
+  k.N = static_cast<int>(std::clamp<std::int64_t>(L.integer(pre + "N", 2), 0, 1 << 30));
+  k.period_s = L.num(pre + "period_s", s.period_s());
+  if (L.given(pre + "sp_s") && L.given(pre + "sp_over_h")) {
+    L.add(pre + "sp_over_h", value_text(*L.find(pre + "sp_over_h")),
+          "give either sp_s (s) or sp_over_h (knot spacings h = T/N), not both");
+  }
+  if (L.usable(pre + "sp_over_h")) {
+    k.sp_s = L.num(pre + "sp_over_h", 0.0) * k.period_s / k.N;
+  } else {
+    k.sp_s = L.num(pre + "sp_s", 0.0);
+  }
+  k.kernel_normalization = L.str(pre + "kernel_normalization", "unit_area") == "peak_one"
+                               ? KernelNormalization::kPeakOne
+                               : KernelNormalization::kUnitArea;
+  k.lead_samples = static_cast<int>(L.integer(pre + "lead_samples", 0));
+  k.boundary_layer = L.num(pre + "boundary_layer", 0.0);
+  k.leakage_per_s = L.num(pre + "leakage_per_s", 0.0);
+  k.u_limit_a = limit;
+  k.allow_undersampled_basis = s.allow_undersampled_basis;
+  return c;
+}
+
+void check_disturbance(Loader& L, const Scenario& s) {
+  const DisturbanceConfig& d = s.disturbance;
+  const std::size_t n = d.harmonic_orders.size();
+  if (d.harmonic_amplitudes_a.size() != n && !L.is_bad("disturbance.harmonic_amplitudes_a")) {
+    L.add("disturbance.harmonic_amplitudes_a", value_text(json(d.harmonic_amplitudes_a)),
+          "must have one amplitude (A) per entry of harmonic_orders (" + std::to_string(n) + ")");
+  }
+  if (!d.harmonic_phases_rad.empty() && d.harmonic_phases_rad.size() != n &&
+      !L.is_bad("disturbance.harmonic_phases_rad")) {
+    L.add("disturbance.harmonic_phases_rad", value_text(json(d.harmonic_phases_rad)),
+          "must have one phase (rad) per entry of harmonic_orders (" + std::to_string(n) +
+              "), or be empty (all 0)");
+  }
+  const double nyquist = s.sample_rate_hz / 2;
+  for (int h : d.harmonic_orders) {
+    const double f = h * d.f0_hz;
+    if (!(f < nyquist)) {
+      L.add("disturbance.harmonic_orders", std::to_string(h),
+            "harmonic " + std::to_string(h) + " x f0 = " + format_value(f) +
+                " Hz must be below the Nyquist frequency sample_rate_hz / 2 = " +
+                format_value(nyquist) + " Hz");
+    }
+  }
+  if (d.rro_um.size() == 1) {
+    L.add("disturbance.rro_um", value_text(json(d.rro_um)),
+          "must hold at least 2 samples of one period (um), or be empty");
+  }
+  if (!(s.sample_rate_hz / d.f0_hz >= 2)) {
+    L.add("disturbance.f0_hz", format_value(d.f0_hz),
+          "must be <= sample_rate_hz / 2 = " + format_value(nyquist) +
+              " Hz: a period must span at least two samples");
+  }
+}
+
+}  // namespace
+
+StateSpace discrete_plant(const Scenario& s) {
+  const PlantConfig& p = s.plant;
+  const double fs = s.sample_rate_hz * p.substeps;
+  const double dt = 1.0 / fs;
+  if (p.type == "vcm") {
+    VcmParameters v = p.vcm;
+    v.delay_s = p.delay_s;
+    return vcm_discrete(fs, v, p.delay_model, p.pade_order);
+  }
+  StateSpace cont;
+  if (p.a.size() > 0 || p.type == "ss") {
+    cont = StateSpace(p.a, p.b, p.c, p.d, p.dt_s);
+  } else {
+    cont = ss(TransferFunction(p.num, p.den, p.dt_s));
+  }
+  if (cont.is_discrete()) {
+    if (std::abs(cont.dt() - dt) > 1e-12 * dt) {
+      throw std::invalid_argument(
+          "plant.dt_s = " + format_value(cont.dt()) +
+          ": must be 0 (continuous) or 1/(sample_rate_hz x substeps) = " + format_value(dt) + " s");
+    }
+    const StateSpace again(cont.A(), cont.B(), cont.C(), cont.D(), dt);
+    if (p.delay_s == 0 || p.delay_model == DelayModel::kNone) return again;
+    const double samples = p.delay_s / dt;
+    if (std::abs(samples - std::round(samples)) > 1e-9) {
+      throw std::invalid_argument("plant.delay_s = " + format_value(p.delay_s) +
+                                  ": a discrete plant takes a whole number of samples of " +
+                                  format_value(dt) + " s");
+    }
+    return series(discrete_delay(static_cast<int>(std::llround(samples)), dt), again);
+  }
+  if (p.delay_s == 0 || p.delay_model == DelayModel::kNone) return c2d(cont, dt);
+  if (p.delay_model == DelayModel::kExact) return c2d_with_input_delay(cont, dt, p.delay_s);
+  return c2d(series(ss(pade(p.delay_s, p.pade_order)), cont), dt);
+}
+
+namespace {
+
+StateSpace controller_rate_plant(const Scenario& s) {
+  Scenario at_fs = s;
+  at_fs.plant.substeps = 1;
+  if (at_fs.plant.dt_s > 0) at_fs.plant.dt_s = 1.0 / s.sample_rate_hz;  // ZOH is exact at fs
+  return discrete_plant(at_fs);
+}
+
+std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::string& stem) {
+  Scenario s;
+  s.source_file = L.label();
+  s.name = L.str("name", stem);
+  s.description = L.str("description", "");
+  s.seed = static_cast<std::uint64_t>(L.integer("seed", 1));
+  s.sample_rate_hz = L.num("sample_rate_hz", 100e3);
+  s.allow_undersampled_basis = L.boolean("allow_undersampled_basis", false);
+  s.divergence_bound_factor = L.num("divergence_bound_factor", 1000.0);
+  s.divergence_bound_um = L.num("divergence_bound_um", 0.0);
+  DisturbanceConfig& d = s.disturbance;
+  d.f0_hz = L.num("disturbance.f0_hz", 60.0);
+  d.bias_a = L.num("disturbance.bias_a", d.bias_a);
+  d.harmonic_orders = L.list<int>("disturbance.harmonic_orders", d.harmonic_orders);
+  d.harmonic_amplitudes_a =
+      L.list<double>("disturbance.harmonic_amplitudes_a", d.harmonic_amplitudes_a);
+  d.harmonic_phases_rad = L.list<double>("disturbance.harmonic_phases_rad",
+                                         std::vector<double>(d.harmonic_orders.size(), 0.0));
+  if (d.harmonic_phases_rad.empty()) d.harmonic_phases_rad.assign(d.harmonic_orders.size(), 0.0);
+  d.input_noise_std_a = L.num("disturbance.input_noise_std_a", 0.0);
+  d.rro_um = L.list<double>("disturbance.rro_um", {});
+  s.sensor.noise_std_um = L.num("sensor.noise_std_um", 0.0);
+  s.sensor.quantization_um = L.num("sensor.quantization_um", 0.0);
+  s.sensor.delay_samples = static_cast<int>(L.integer("sensor.delay_samples", 0));
+  s.actuator_saturation_a = L.num("actuator.saturation_a", 0.0);
+  s.record.signals = L.list<std::string>("record.signals", s.record.signals);
+  s.record.decimation = L.integer("record.decimation", 1);
+  // Duration: seconds or periods, not both.
+  if (L.given("duration_s") && L.given("duration_periods")) {
+    L.add("duration_periods", value_text(*L.find("duration_periods")),
+          "give either duration_s (s) or duration_periods (periods of 1/f0), not both");
+  }
+  if (L.usable("duration_s")) {
+    s.duration_s = L.num("duration_s", 0.0);
+  } else {
+    s.duration_periods = L.num("duration_periods", 20.0);
+    s.duration_s = *s.duration_periods / d.f0_hz;
+  }
+  const double periods = s.duration_s * d.f0_hz;
+  const std::string dkey = L.usable("duration_s") ? "duration_s" : "duration_periods";
+  const std::string dval =
+      format_value(L.usable("duration_s") ? s.duration_s : s.duration_periods.value_or(0));
+  if (!(periods >= 1.0 - 1e-12)) {
+    L.add(dkey, dval,
+          "must cover at least one disturbance period 1/f0 = " + format_value(1.0 / d.f0_hz) +
+              " s (" + format_value(periods) + " periods given)");
+  } else if (periods < 3.0 - 1e-12) {
+    L.add(dkey, dval,
+          "covers " + format_value(periods) +
+              " periods: the steady-state metrics need at least 3 periods and will be null",
+          Sev::kWarning);
+  }
+  check_disturbance(L, s);
+  s.plant = build_plant(L);
+  // Controllers.
+  if (const json* ctl = L.find("controllers"); ctl && ctl->is_object() && !ctl->empty()) {
+    for (const auto& [name, v] : ctl->items()) {
+      if (L.is_bad("controllers." + name)) continue;
+      s.controllers.push_back(build_controller(L, name, s));
+    }
+  } else {
+    L.add("controllers", "(missing)",
+          "at least one controller is required: [controllers.pd] (a baseline: K, Lambda) "
+          "and/or [controllers.smlc] (learning: K, Lambda, KL, N)");
+  }
+  const double dt = 1.0 / s.sample_rate_hz;
+  for (const ControllerConfig& c : s.controllers) {
+    const std::string pre = "controllers." + c.name;
+    std::vector<Problem> found =
+        c.learning ? find_problems(c.smlc, dt, pre) : find_problems(c.pid, dt, pre);
+    for (Problem& p : found) {
+      if (L.is_bad(p.key)) continue;           // already reported (missing or wrong type)
+      if (p.key == "sample_time_s") continue;  // sample_rate_hz has its own message
+      L.add(p.key, p.value, p.message, p.severity);
+    }
+  }
+  if (std::any_of(L.problems.begin(), L.problems.end(),
+                  [](const ScenarioProblem& p) { return p.is_error(); })) {
+    return std::nullopt;
+  }
+  // The plant and each closed loop.
+  try {
+    const StateSpace pd = discrete_plant(s);
+    if (pd.nstates() > 16) {
+      L.add("plant", std::to_string(pd.nstates()) + " states",
+            "the discretised plant (delay included) must have at most 16 states for the "
+            "simulator");
+    } else if (pd.D().cwiseAbs().maxCoeff() != 0) {
+      L.add("plant.D", format_value(pd.D()(0, 0)),
+            "must be 0: the simulator measures q[k] before u[k] is applied (strictly proper "
+            "plant; DESIGN.md section 4)");
+    } else if (options.check_closed_loop) {
+      const StateSpace pfs = controller_rate_plant(s);
+      for (const ControllerConfig& c : s.controllers) {
+        const PidConfig lin = c.learning ? PidConfig{c.smlc.K, c.smlc.Lambda, c.smlc.Gamma, 0.0}
+                                         : PidConfig{c.pid.K, c.pid.Lambda, c.pid.Gamma, 0.0};
+        if (!analysis::closed_loop_stable(pfs, lin, s.sensor.delay_samples)) {
+          const auto m = analysis::loop_margins(pfs, lin, s.sensor.delay_samples);
+          L.add("controllers." + c.name,
+                "K = " + format_value(lin.K) + ", Lambda = " + format_value(lin.Lambda) +
+                    ", Gamma = " + format_value(lin.Gamma),
+                "the closed loop of this controller's feedback part on the plant is unstable (" +
+                    analysis::describe_margins(m) + "); lower K or Lambda");
+        }
+      }
+    }
+  } catch (const std::invalid_argument& e) {
+    L.add("plant", "", std::string("cannot be built: ") + e.what());
+  }
+  if (std::any_of(L.problems.begin(), L.problems.end(),
+                  [](const ScenarioProblem& p) { return p.is_error(); })) {
+    return std::nullopt;
+  }
+  return s;
+}
+
+}  // namespace
+
+LoadResult load_scenario_text(const std::string& text, const std::string& file_label,
+                              const fs::path& base_dir, const LoadOptions& options, bool is_json) {
+  LoadResult r;
+  Loader L(file_label, base_dir);
+  if (!detail::parse_text(text, file_label, is_json, L.tree, L.pos, L.problems)) {
+    r.problems = L.problems;
+    return r;
+  }
+  for (const auto& kv : options.overrides) L.apply_override(kv);
+  L.check_keys(L.tree, "");
+  r.scenario = build(L, options, fs::path(file_label).stem().string());
+  r.problems = L.problems;
+  return r;
+}
+
+LoadResult load_scenario(const fs::path& file, const LoadOptions& options) {
+  std::string text;
+  try {
+    text = io::read_text_file(file);
+  } catch (const std::invalid_argument& e) {
+    LoadResult r;
+    r.problems.push_back({{"", "", e.what()}, ""});
+    return r;
+  }
+  return load_scenario_text(text, file.string(), file.parent_path(), options,
+                            file.extension() == ".json");
+}
+
+}  // namespace smlc::scenario
