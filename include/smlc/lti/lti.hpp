@@ -79,7 +79,8 @@ class TransferFunction {
 /// Closed loop of sys with sys2 in the feedback path; sign = -1 negative feedback (default).
 [[nodiscard]] StateSpace feedback(const StateSpace& sys, const StateSpace& sys2, int sign = -1);
 [[nodiscard]] StateSpace feedback(const StateSpace& sys, double k = 1.0, int sign = -1);
-[[nodiscard]] TransferFunction series(const TransferFunction& first, const TransferFunction& second);
+[[nodiscard]] TransferFunction series(const TransferFunction& first,
+                                      const TransferFunction& second);
 [[nodiscard]] TransferFunction parallel(const TransferFunction& a, const TransferFunction& b);
 [[nodiscard]] TransferFunction feedback(const TransferFunction& sys, const TransferFunction& sys2,
                                         int sign = -1);
@@ -98,6 +99,19 @@ enum class C2dMethod { kZoh, kTustin, kMatched };
 /// Pade approximant of e^{-delay s} of the given order (1..10), numerator and denominator of
 /// equal order, the denominator monic-normalised as scipy.interpolate.pade / MATLAB pade.
 [[nodiscard]] TransferFunction pade(double delay_s, int order);
+/// The same approximant as a well-scaled state space: the unit-delay approximant's controllable
+/// canonical form with time scaled by delay_s (A/delay_s, B/delay_s), so coefficients stay O(1).
+[[nodiscard]] StateSpace pade_ss(double delay_s, int order);
+
+/// A delay split into whole samples and a fraction: delay = whole_samples dt + fraction_s,
+/// 0 <= fraction_s < dt (a delay within 1e-9 relative of a whole number of samples counts as
+/// whole); stored_inputs = whole_samples + (fraction_s > 0): floor(delay/dt) + 1 unless whole.
+struct DelaySplit {
+  int whole_samples = 0;
+  double fraction_s = 0.0;
+  int stored_inputs = 0;
+};
+[[nodiscard]] DelaySplit split_delay(double delay_s, double sample_time_s);
 
 /// Exact ZOH discretisation of a continuous system with an input delay: floor(delay/dt) whole
 /// samples plus a fractional-delay ZOH split, i.e. floor(delay/dt) + 1 stored past inputs
@@ -127,14 +141,14 @@ enum class C2dMethod { kZoh, kTustin, kMatched };
 /// response on a dense grid refined by root finding, so resonances and delays are handled.
 /// Crossover = the lowest 0 dB crossing; gain and phase margins = the minimum over all crossings.
 struct StabilityMargins {
-  double gain_margin = 0;          ///< absolute (not dB); +inf when the phase never crosses -180
+  double gain_margin = 0;  ///< absolute (not dB); +inf when the phase never crosses -180
   double gain_margin_db = 0;
-  double gm_freq_hz = 0;           ///< where the gain margin is taken (NaN if none)
-  double phase_margin_deg = 0;     ///< +inf when |L| never crosses 1
-  double pm_freq_hz = 0;           ///< where the phase margin is taken (NaN if none)
-  double crossover_hz = 0;         ///< lowest 0 dB crossing (NaN if none)
+  double gm_freq_hz = 0;             ///< where the gain margin is taken (NaN if none)
+  double phase_margin_deg = 0;       ///< +inf when |L| never crosses 1
+  double pm_freq_hz = 0;             ///< where the phase margin is taken (NaN if none)
+  double crossover_hz = 0;           ///< lowest 0 dB crossing (NaN if none)
   std::vector<double> crossings_hz;  ///< every 0 dB crossing
-  double peak_sensitivity = 0;     ///< max |1/(1+L)|
+  double peak_sensitivity = 0;       ///< max |1/(1+L)|
   double peak_sensitivity_hz = 0;
 };
 /// Dense grid: f_min_hz..f_max_hz (default: 0.1 Hz to 0.999 Nyquist, or 1 MHz if continuous).
@@ -157,6 +171,11 @@ struct TimeResponse {
 
 /// Unwrapped phase in degrees with its first point in (-360, 0] (DESIGN.md section 6).
 [[nodiscard]] Vector unwrapped_phase_deg(const ComplexVector& response);
+/// The same for a SISO system on a grid, exact whatever the grid spacing: where the phase jumps
+/// by more than 45 degrees between neighbours, the interval is subdivided (response evaluated
+/// in between) until each step is below 45 degrees, so lightly damped resonances and long
+/// delays are unwrapped correctly even on a coarse grid.
+[[nodiscard]] Vector unwrapped_phase_deg(const StateSpace& sys, const Vector& freq_hz);
 /// n log-spaced points from f_lo to f_hi inclusive.
 [[nodiscard]] Vector logspace_hz(double f_lo, double f_hi, int n);
 

@@ -13,14 +13,14 @@
 namespace smlc {
 
 struct VcmParameters {
-  double gain = 1.3e8;         ///< k (Table 1's K), um/(A s^2)
-  double f1_hz = 5200.0;       ///< first resonance, Hz
-  double f2_hz = 6100.0;       ///< second resonance, Hz
-  double zeta1 = 0.02;         ///< first damping factor
-  double zeta2 = 0.01;         ///< second damping factor
-  double gamma1 = -1.2;        ///< residue of the first mode
-  double gamma2 = -0.2;        ///< residue of the second mode
-  double delay_s = 88e-6;      ///< Td, including the ZOH effect of Table 1's 11 kHz system
+  double gain = 1.3e8;     ///< k (Table 1's K), um/(A s^2)
+  double f1_hz = 5200.0;   ///< first resonance, Hz
+  double f2_hz = 6100.0;   ///< second resonance, Hz
+  double zeta1 = 0.02;     ///< first damping factor
+  double zeta2 = 0.01;     ///< second damping factor
+  double gamma1 = -1.2;    ///< residue of the first mode
+  double gamma2 = -0.2;    ///< residue of the second mode
+  double delay_s = 88e-6;  ///< Td, including the ZOH effect of Table 1's 11 kHz system
   /// Table 1's Td with the 11 kHz ZOH half-sample (45.45 us) removed: the transport part alone.
   static constexpr double kTransportDelayS = 88e-6 - 0.5 / 11000.0;
 };
@@ -30,6 +30,9 @@ enum class DelayModel {
   kExact,  ///< exact discrete delay (whole samples + fractional ZOH split); discrete only
   kNone,   ///< no delay
 };
+/// Throws std::invalid_argument naming the field, its value and the rule (k nonzero, f > 0 Hz,
+/// zeta >= 0, delay >= 0 s, all finite).
+void validate(const VcmParameters& p);
 [[nodiscard]] DelayModel parse_delay_model(const std::string& name);  // "pade"|"exact"|"none"
 [[nodiscard]] std::string to_string(DelayModel m);
 

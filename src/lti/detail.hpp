@@ -1,0 +1,58 @@
+#pragma once
+// Private helpers of the LTI toolkit (not installed): message formatting and shared numerics.
+#include <Eigen/Dense>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+#include "smlc/lti/lti.hpp"
+
+namespace smlc::detail {
+
+/// A double at full precision (round-trips), as validation messages print values.
+inline std::string fmt(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+inline std::string dims(const Matrix& m) {
+  return std::to_string(m.rows()) + "x" + std::to_string(m.cols());
+}
+[[noreturn]] inline void fail(const std::string& msg) { throw std::invalid_argument(msg); }
+
+/// Throws naming `where`, the argument `name`, the entry and its value when an entry is not finite.
+void require_finite(const std::string& where, const std::string& name, const Matrix& m);
+void require_finite(const std::string& where, const std::string& name, const Vector& v);
+/// dt must be finite and >= 0.
+void require_dt(const std::string& where, double dt);
+/// Sample time must be finite and > 0.
+void require_sample_time(const std::string& where, const std::string& name, double t_s);
+/// Both systems share dt (static gains without states adopt the other's dt); returns it.
+double common_dt(const std::string& where, const StateSpace& a, const StateSpace& b);
+double common_dt(const std::string& where, const TransferFunction& a, const TransferFunction& b);
+
+/// Diagonal scaling by powers of two (exact in floating point) that balances row and column
+/// norms (Parlett-Reinsch, as LAPACK dgebal without permutation). Returns d with
+/// d^-1 M d balanced.
+Vector balance_scaling(const Matrix& m);
+
+/// Polynomials, highest power first.
+Vector polymul(const Vector& a, const Vector& b);
+Vector polyadd(const Vector& a, const Vector& b);
+Vector poly_from_roots(const ComplexVector& r);
+std::complex<double> polyval(const Vector& p, std::complex<double> x);
+
+/// G(x) for a SISO realisation already reduced to Hessenberg form (a, b, c, d).
+struct HessenbergSiso {
+  Matrix a;
+  ComplexVector b, c;
+  std::complex<double> d;
+  explicit HessenbergSiso(const StateSpace& sys, int input = 0, int output = 0);
+  [[nodiscard]] std::complex<double> eval(std::complex<double> x) const;
+};
+/// The complex point at which a system is evaluated for frequency f: j 2 pi f or e^{j 2 pi f dt}.
+std::complex<double> eval_point(double freq_hz, double dt);
+
+}  // namespace smlc::detail

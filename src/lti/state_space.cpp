@@ -1,0 +1,423 @@
+// StateSpace and TransferFunction: construction, validation, conversion, interconnection.
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
+#include "detail.hpp"
+#include "smlc/lti/lti.hpp"
+
+namespace smlc {
+namespace detail {
+
+void require_finite(const std::string& where, const std::string& name, const Matrix& m) {
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    for (Eigen::Index j = 0; j < m.cols(); ++j) {
+      if (!std::isfinite(m(i, j))) {
+        fail(where + ": " + name + "(" + std::to_string(i) + "," + std::to_string(j) +
+             ") = " + fmt(m(i, j)) + ": entries must be finite");
+      }
+    }
+  }
+}
+
+void require_finite(const std::string& where, const std::string& name, const Vector& v) {
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    if (!std::isfinite(v(i))) {
+      fail(where + ": " + name + "(" + std::to_string(i) + ") = " + fmt(v(i)) +
+           ": coefficients must be finite");
+    }
+  }
+}
+
+void require_dt(const std::string& where, double dt) {
+  if (!(std::isfinite(dt) && dt >= 0.0)) {
+    fail(where + ": dt = " + fmt(dt) +
+         ": must be finite and >= 0 s (0 = continuous, > 0 = sample time in s)");
+  }
+}
+
+void require_sample_time(const std::string& where, const std::string& name, double t_s) {
+  if (!(std::isfinite(t_s) && t_s > 0.0)) {
+    fail(where + ": " + name + " = " + fmt(t_s) + ": must be finite and > 0 s");
+  }
+}
+
+double common_dt(const std::string& where, const StateSpace& a, const StateSpace& b) {
+  if (a.dt() == b.dt()) return a.dt();
+  if (a.nstates() == 0) return b.dt();
+  if (b.nstates() == 0) return a.dt();
+  fail(where + ": dt = " + fmt(a.dt()) + " and dt = " + fmt(b.dt()) +
+       ": both systems must have the same sample time (0 = continuous)");
+}
+
+double common_dt(const std::string& where, const TransferFunction& a, const TransferFunction& b) {
+  if (a.dt() == b.dt()) return a.dt();
+  if (a.den().size() == 1) return b.dt();
+  if (b.den().size() == 1) return a.dt();
+  fail(where + ": dt = " + fmt(a.dt()) + " and dt = " + fmt(b.dt()) +
+       ": both systems must have the same sample time (0 = continuous)");
+}
+
+Vector balance_scaling(const Matrix& m_in) {
+  const Eigen::Index n = m_in.rows();
+  Matrix m = m_in;
+  Vector d = Vector::Ones(n);
+  constexpr double kRadix = 2.0;
+  constexpr double kRadix2 = 4.0;
+  bool converged = false;
+  for (int sweep = 0; !converged && sweep < 200; ++sweep) {
+    converged = true;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      double c = 0.0;
+      double r = 0.0;
+      for (Eigen::Index j = 0; j < n; ++j) {
+        if (j == i) continue;
+        c += std::abs(m(j, i));
+        r += std::abs(m(i, j));
+      }
+      if (c == 0.0 || r == 0.0) continue;
+      double g = r / kRadix;
+      double f = 1.0;
+      const double s = c + r;
+      while (c < g) {
+        f *= kRadix;
+        c *= kRadix2;
+      }
+      g = r * kRadix;
+      while (c >= g) {
+        f /= kRadix;
+        c /= kRadix2;
+      }
+      if ((c + r) / f < 0.95 * s) {
+        converged = false;
+        d(i) *= f;
+        m.row(i) /= f;
+        m.col(i) *= f;
+      }
+    }
+  }
+  return d;
+}
+
+Vector polymul(const Vector& a, const Vector& b) {
+  Vector r = Vector::Zero(a.size() + b.size() - 1);
+  for (Eigen::Index i = 0; i < a.size(); ++i) {
+    for (Eigen::Index j = 0; j < b.size(); ++j) r(i + j) += a(i) * b(j);
+  }
+  return r;
+}
+
+Vector polyadd(const Vector& a, const Vector& b) {
+  const Eigen::Index n = std::max(a.size(), b.size());
+  Vector r = Vector::Zero(n);
+  r.tail(a.size()) += a;
+  r.tail(b.size()) += b;
+  return r;
+}
+
+Vector poly_from_roots(const ComplexVector& r) {
+  Eigen::VectorXcd p = Eigen::VectorXcd::Zero(r.size() + 1);
+  p(0) = 1.0;
+  for (Eigen::Index k = 0; k < r.size(); ++k) {
+    for (Eigen::Index i = k + 1; i >= 1; --i) p(i) -= r(k) * p(i - 1);
+  }
+  return p.real();
+}
+
+std::complex<double> polyval(const Vector& p, std::complex<double> x) {
+  std::complex<double> y = 0.0;
+  for (Eigen::Index i = 0; i < p.size(); ++i) y = y * x + p(i);
+  return y;
+}
+
+HessenbergSiso::HessenbergSiso(const StateSpace& sys, int input, int output) {
+  const Vector dscale = balance_scaling(sys.A());
+  const Matrix ab = dscale.cwiseInverse().asDiagonal() * sys.A() * dscale.asDiagonal();
+  const Vector bb = dscale.cwiseInverse().asDiagonal() * sys.B().col(input);
+  const Eigen::RowVectorXd cb = sys.C().row(output) * dscale.asDiagonal();
+  d = sys.D()(output, input);
+  if (sys.nstates() == 0) return;
+  Eigen::HessenbergDecomposition<Matrix> hess(ab);
+  const Matrix q = hess.matrixQ();
+  a = hess.matrixH();
+  b = (q.transpose() * bb).cast<std::complex<double>>();
+  c = (cb * q).transpose().cast<std::complex<double>>();
+}
+
+std::complex<double> HessenbergSiso::eval(std::complex<double> x) const {
+  const Eigen::Index n = a.rows();
+  if (n == 0) return d;
+  // Solve (x I - H) z = b by Gaussian elimination with partial pivoting on the Hessenberg
+  // structure (only rows k and k+1 can swap): O(n^2), backward stable.
+  Eigen::MatrixXcd m = -a.cast<std::complex<double>>();
+  m.diagonal().array() += x;
+  Eigen::VectorXcd z = b;
+  for (Eigen::Index k = 0; k + 1 < n; ++k) {
+    if (std::abs(m(k + 1, k)) > std::abs(m(k, k))) {
+      m.row(k).swap(m.row(k + 1));
+      std::swap(z(k), z(k + 1));
+    }
+    if (m(k, k) == 0.0) continue;
+    const std::complex<double> l = m(k + 1, k) / m(k, k);
+    m.row(k + 1).tail(n - k) -= l * m.row(k).tail(n - k);
+    z(k + 1) -= l * z(k);
+  }
+  for (Eigen::Index k = n - 1; k >= 0; --k) {
+    std::complex<double> acc = z(k);
+    for (Eigen::Index j = k + 1; j < n; ++j) acc -= m(k, j) * z(j);
+    z(k) = acc / m(k, k);
+  }
+  return (c.array() * z.array()).sum() + d;
+}
+
+std::complex<double> eval_point(double freq_hz, double dt) {
+  const double omega = 2.0 * M_PI * freq_hz;
+  if (dt > 0) return std::polar(1.0, omega * dt);
+  return {0.0, omega};
+}
+
+}  // namespace detail
+
+using detail::dims;
+using detail::fail;
+using detail::fmt;
+
+StateSpace::StateSpace(Matrix a, Matrix b, Matrix c, Matrix d, double dt)
+    : a_(std::move(a)), b_(std::move(b)), c_(std::move(c)), d_(std::move(d)), dt_(dt) {
+  const std::string w = "StateSpace";
+  if (a_.rows() != a_.cols()) fail(w + ": A is " + dims(a_) + ": A must be square (n x n)");
+  const Eigen::Index n = a_.rows();
+  if (b_.rows() != n) {
+    fail(w + ": B is " + dims(b_) + " with A " + dims(a_) +
+         ": B must have n = " + std::to_string(n) + " rows");
+  }
+  if (c_.cols() != n) {
+    fail(w + ": C is " + dims(c_) + " with A " + dims(a_) +
+         ": C must have n = " + std::to_string(n) + " columns");
+  }
+  if (d_.rows() != c_.rows() || d_.cols() != b_.cols()) {
+    fail(w + ": D is " + dims(d_) + " with B " + dims(b_) + " and C " + dims(c_) +
+         ": D must be (rows of C) x (columns of B) = " + std::to_string(c_.rows()) + "x" +
+         std::to_string(b_.cols()));
+  }
+  if (b_.cols() < 1 || c_.rows() < 1) {
+    fail(w + ": D is " + dims(d_) + ": a system needs at least one input and one output");
+  }
+  detail::require_finite(w, "A", a_);
+  detail::require_finite(w, "B", b_);
+  detail::require_finite(w, "C", c_);
+  detail::require_finite(w, "D", d_);
+  detail::require_dt(w, dt_);
+}
+
+TransferFunction::TransferFunction(Vector num, Vector den, double dt)
+    : num_(std::move(num)), den_(std::move(den)), dt_(dt) {
+  const std::string w = "TransferFunction";
+  if (num_.size() == 0) fail(w + ": num has 0 coefficients: must have at least one");
+  if (den_.size() == 0) fail(w + ": den has 0 coefficients: must have at least one");
+  detail::require_finite(w, "num", num_);
+  detail::require_finite(w, "den", den_);
+  if (den_(0) == 0.0) {
+    fail(w + ": den(0) = " + fmt(den_(0)) +
+         ": the leading (highest-power) denominator coefficient must be nonzero");
+  }
+  detail::require_dt(w, dt_);
+  Eigen::Index first = 0;
+  while (first + 1 < num_.size() && num_(first) == 0.0) ++first;
+  if (first > 0) num_ = Vector(num_.tail(num_.size() - first));
+}
+
+std::complex<double> TransferFunction::operator()(std::complex<double> x) const {
+  return detail::polyval(num_, x) / detail::polyval(den_, x);
+}
+
+StateSpace ss(const Matrix& a, const Matrix& b, const Matrix& c, const Matrix& d, double dt) {
+  return StateSpace(a, b, c, d, dt);
+}
+
+StateSpace ss(const TransferFunction& sys) {
+  const Eigen::Index n = sys.den().size() - 1;
+  const Eigen::Index nn = sys.num().size() - 1;
+  if (nn > n) {
+    fail("ss: transfer function with numerator degree " + std::to_string(nn) +
+         " > denominator degree " + std::to_string(n) +
+         ": not proper (a state space needs deg num <= deg den)");
+  }
+  const double a0 = sys.den()(0);
+  const Vector den = sys.den() / a0;
+  Vector num = Vector::Zero(n + 1);
+  num.tail(nn + 1) = sys.num() / a0;
+  Matrix a = Matrix::Zero(n, n);
+  Matrix b = Matrix::Zero(n, 1);
+  Matrix c = Matrix::Zero(1, n);
+  Matrix d = Matrix::Constant(1, 1, num(0));
+  if (n > 0) {
+    a.row(0) = -den.tail(n).transpose();
+    for (Eigen::Index i = 1; i < n; ++i) a(i, i - 1) = 1.0;
+    b(0, 0) = 1.0;
+    c.row(0) = (num.tail(n) - num(0) * den.tail(n)).transpose();
+  }
+  return StateSpace(a, b, c, d, sys.dt());
+}
+
+TransferFunction tf(const Vector& num, const Vector& den, double dt) {
+  return TransferFunction(num, den, dt);
+}
+
+namespace {
+void require_io(const std::string& where, const StateSpace& sys, int input, int output) {
+  if (input < 0 || input >= sys.ninputs()) {
+    fail(where + ": input = " + std::to_string(input) + ": must be in 0.." +
+         std::to_string(sys.ninputs() - 1));
+  }
+  if (output < 0 || output >= sys.noutputs()) {
+    fail(where + ": output = " + std::to_string(output) + ": must be in 0.." +
+         std::to_string(sys.noutputs() - 1));
+  }
+}
+}  // namespace
+
+TransferFunction tf(const StateSpace& sys, int input, int output) {
+  require_io("tf", sys, input, output);
+  const double d = sys.D()(output, input);
+  if (sys.nstates() == 0)
+    return TransferFunction(Vector::Constant(1, d), Vector::Ones(1), sys.dt());
+  // As scipy.signal.ss2tf: num = poly(A - b c) + (d - 1) poly(A), on the balanced realisation.
+  const Vector s = detail::balance_scaling(sys.A());
+  const Matrix a = s.cwiseInverse().asDiagonal() * sys.A() * s.asDiagonal();
+  const Vector b = s.cwiseInverse().asDiagonal() * sys.B().col(input);
+  const Eigen::RowVectorXd c = sys.C().row(output) * s.asDiagonal();
+  const Vector den = detail::poly_from_roots(Eigen::EigenSolver<Matrix>(a, false).eigenvalues());
+  const Matrix abc = a - b * c;
+  const Vector pz = detail::poly_from_roots(Eigen::EigenSolver<Matrix>(abc, false).eigenvalues());
+  Vector num = pz - den + d * den;
+  num(0) = d;  // the monic leading terms cancel exactly
+  return TransferFunction(num, den, sys.dt());
+}
+
+StateSpace gain(double k, double dt) {
+  if (!std::isfinite(k)) fail("gain: k = " + fmt(k) + ": must be finite");
+  return StateSpace(Matrix::Zero(0, 0), Matrix::Zero(0, 1), Matrix::Zero(1, 0),
+                    Matrix::Constant(1, 1, k), dt);
+}
+
+StateSpace series(const StateSpace& first, const StateSpace& second) {
+  const double dt = detail::common_dt("series", first, second);
+  if (first.noutputs() != second.ninputs()) {
+    fail("series: first has " + std::to_string(first.noutputs()) + " outputs, second " +
+         std::to_string(second.ninputs()) +
+         " inputs: the outputs of the first must feed the inputs of the second");
+  }
+  const int n1 = first.nstates();
+  const int n2 = second.nstates();
+  Matrix a = Matrix::Zero(n1 + n2, n1 + n2);
+  a.topLeftCorner(n1, n1) = first.A();
+  a.bottomRightCorner(n2, n2) = second.A();
+  a.bottomLeftCorner(n2, n1) = second.B() * first.C();
+  Matrix b(n1 + n2, first.ninputs());
+  b << first.B(), second.B() * first.D();
+  Matrix c(second.noutputs(), n1 + n2);
+  c << second.D() * first.C(), second.C();
+  const Matrix d = second.D() * first.D();
+  return StateSpace(a, b, c, d, dt);
+}
+
+StateSpace parallel(const StateSpace& a_sys, const StateSpace& b_sys) {
+  const double dt = detail::common_dt("parallel", a_sys, b_sys);
+  if (a_sys.ninputs() != b_sys.ninputs() || a_sys.noutputs() != b_sys.noutputs()) {
+    fail("parallel: systems are " + std::to_string(a_sys.noutputs()) + "x" +
+         std::to_string(a_sys.ninputs()) + " and " + std::to_string(b_sys.noutputs()) + "x" +
+         std::to_string(b_sys.ninputs()) + " (outputs x inputs): they must have the same size");
+  }
+  const int n1 = a_sys.nstates();
+  const int n2 = b_sys.nstates();
+  Matrix a = Matrix::Zero(n1 + n2, n1 + n2);
+  a.topLeftCorner(n1, n1) = a_sys.A();
+  a.bottomRightCorner(n2, n2) = b_sys.A();
+  Matrix b(n1 + n2, a_sys.ninputs());
+  b << a_sys.B(), b_sys.B();
+  Matrix c(a_sys.noutputs(), n1 + n2);
+  c << a_sys.C(), b_sys.C();
+  return StateSpace(a, b, c, a_sys.D() + b_sys.D(), dt);
+}
+
+namespace {
+void require_sign(const std::string& where, int sign) {
+  if (sign != 1 && sign != -1) {
+    fail(where + ": sign = " + std::to_string(sign) + ": must be -1 (negative) or +1 (positive)");
+  }
+}
+}  // namespace
+
+StateSpace feedback(const StateSpace& sys, const StateSpace& sys2, int sign) {
+  require_sign("feedback", sign);
+  const double dt = detail::common_dt("feedback", sys, sys2);
+  if (sys2.ninputs() != sys.noutputs() || sys2.noutputs() != sys.ninputs()) {
+    fail("feedback: sys is " + std::to_string(sys.noutputs()) + "x" +
+         std::to_string(sys.ninputs()) + " and sys2 " + std::to_string(sys2.noutputs()) + "x" +
+         std::to_string(sys2.ninputs()) +
+         " (outputs x inputs): sys2 must map the outputs of sys back to its inputs");
+  }
+  const double s = sign;
+  const int n1 = sys.nstates();
+  const int n2 = sys2.nstates();
+  const int m1 = sys.ninputs();
+  // e = r + s (C2 x2 + D2 y), y = C1 x1 + D1 e  =>  (I - s D2 D1) e = r + s D2 C1 x1 + s C2 x2.
+  const Matrix f = Matrix::Identity(m1, m1) - s * sys2.D() * sys.D();
+  Eigen::FullPivLU<Matrix> lu(f);
+  if (!lu.isInvertible()) {
+    fail("feedback: I - sign*D2*D1 is singular (D1 = " + fmt(sys.D()(0, 0)) +
+         ", D2 = " + fmt(sys2.D()(0, 0)) + "): the algebraic loop has no solution");
+  }
+  const Matrix e = lu.inverse();
+  const Matrix ex1 = s * e * sys2.D() * sys.C();  // e = ex1 x1 + ex2 x2 + e r
+  const Matrix ex2 = s * e * sys2.C();
+  Matrix a = Matrix::Zero(n1 + n2, n1 + n2);
+  a.topLeftCorner(n1, n1) = sys.A() + sys.B() * ex1;
+  a.topRightCorner(n1, n2) = sys.B() * ex2;
+  a.bottomLeftCorner(n2, n1) = sys2.B() * (sys.C() + sys.D() * ex1);
+  a.bottomRightCorner(n2, n2) = sys2.A() + sys2.B() * sys.D() * ex2;
+  Matrix b(n1 + n2, m1);
+  b << sys.B() * e, sys2.B() * sys.D() * e;
+  Matrix c(sys.noutputs(), n1 + n2);
+  c << sys.C() + sys.D() * ex1, sys.D() * ex2;
+  const Matrix d = sys.D() * e;
+  return StateSpace(a, b, c, d, dt);
+}
+
+StateSpace feedback(const StateSpace& sys, double k, int sign) {
+  if (sys.ninputs() != 1 || sys.noutputs() != 1) {
+    fail("feedback: sys is " + std::to_string(sys.noutputs()) + "x" +
+         std::to_string(sys.ninputs()) + ": a scalar feedback gain needs a SISO system");
+  }
+  return feedback(sys, gain(k, sys.dt()), sign);
+}
+
+TransferFunction series(const TransferFunction& first, const TransferFunction& second) {
+  const double dt = detail::common_dt("series", first, second);
+  return TransferFunction(detail::polymul(first.num(), second.num()),
+                          detail::polymul(first.den(), second.den()), dt);
+}
+
+TransferFunction parallel(const TransferFunction& a, const TransferFunction& b) {
+  const double dt = detail::common_dt("parallel", a, b);
+  return TransferFunction(
+      detail::polyadd(detail::polymul(a.num(), b.den()), detail::polymul(b.num(), a.den())),
+      detail::polymul(a.den(), b.den()), dt);
+}
+
+TransferFunction feedback(const TransferFunction& sys, const TransferFunction& sys2, int sign) {
+  require_sign("feedback", sign);
+  const double dt = detail::common_dt("feedback", sys, sys2);
+  // G / (1 - sign G H) = n1 d2 / (d1 d2 - sign n1 n2)
+  const Vector num = detail::polymul(sys.num(), sys2.den());
+  const Vector den =
+      detail::polyadd(detail::polymul(sys.den(), sys2.den()),
+                      -static_cast<double>(sign) * detail::polymul(sys.num(), sys2.num()));
+  Eigen::Index first = 0;
+  while (first + 1 < den.size() && den(first) == 0.0) ++first;
+  if (den(first) == 0.0) fail("feedback: the closed-loop denominator is identically zero");
+  return TransferFunction(num, Vector(den.tail(den.size() - first)), dt);
+}
+
+}  // namespace smlc
