@@ -161,9 +161,11 @@ std::string serialize_learned_state(const LearnedState& s) {
          num(s.s_hold[d]));
   }
   for (int i = 0; i < s.n; ++i) {
-    std::string l = "c " + std::to_string(i);
+    std::string l = "c ";
+    l += std::to_string(i);
     for (int d = 0; d < s.dof; ++d) {
-      l += " " + num(s.coefficients[static_cast<std::size_t>(i) * s.dof + d]);
+      l += ' ';  // appended piecewise: GCC 12 -O3 warns falsely (-Wrestrict) on " " + string
+      l += num(s.coefficients[static_cast<std::size_t>(i) * s.dof + d]);
     }
     line(l);
   }
