@@ -2,12 +2,14 @@
 // options (boundary layer, lead, leakage, saturation, period change) and non-finite input.
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <vector>
 
+#include "smlc/kernel/lti_stepper.hpp"
 #include "smlc/kernel/pid.hpp"
 #include "smlc/kernel/smlc.hpp"
 
@@ -406,6 +408,28 @@ TEST(Init, RefusesAndLeavesUnchanged) {
   EXPECT_EQ(c.init(vcm_like_config(), 0.0), InitStatus::kBadSampleTime);
   EXPECT_EQ(c.config().N, 25);
   EXPECT_EQ(std::memcmp(coeff.data(), c.coefficients().data(), c.coefficients().size_bytes()), 0);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(LtiStepper, RefusesMismatchedShapesAndStepsASingleInput) {
+  Eigen::MatrixXd a = Eigen::MatrixXd::Identity(2, 2);
+  Eigen::MatrixXd b(2, 1), c(1, 2), d(1, 1), d_bad(1, 2);
+  b << 1.0, 2.0;
+  c << 1.0, 0.0;
+  d << 0.5;
+  d_bad << 0.0, 0.0;
+  smlc::DiscreteLtiStepper<double, 4, 2, 2> lti;
+  EXPECT_FALSE(lti.init(a, b, c, d_bad));
+  EXPECT_FALSE(lti.init(Eigen::MatrixXd::Identity(2, 3), b, c, d));
+  ASSERT_TRUE(lti.init(a, b, c, d));
+  lti.step(3.0);
+  EXPECT_EQ(lti.state()[0], 3.0);
+  EXPECT_EQ(lti.state()[1], 6.0);
+  const double u = 1.0;
+  EXPECT_EQ(lti.output(0, &u), 3.5);  // C x + D u
 }
 
 }  // namespace

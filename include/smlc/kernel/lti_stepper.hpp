@@ -12,13 +12,18 @@ template <typename Scalar = double, int MaxStates = 16, int MaxInputs = 2, int M
 class DiscreteLtiStepper {
  public:
   /// Copies the matrices (row-major accessors given as callables or Eigen matrices).
-  /// Returns false when a size exceeds the fixed maximum. Real-time: no.
+  /// Returns false when a size exceeds the fixed maximum or the shapes do not match
+  /// (A n x n, B n x m, C p x n, D p x m); the stepper is then unchanged. Real-time: no.
   template <typename MatA, typename MatB, typename MatC, typename MatD>
   bool init(const MatA& a, const MatB& b, const MatC& c, const MatD& d) noexcept {
     const int n = static_cast<int>(a.rows());
     const int m = static_cast<int>(b.cols());
     const int p = static_cast<int>(c.rows());
     if (n > MaxStates || m > MaxInputs || p > MaxOutputs || n < 0 || m < 1 || p < 1) return false;
+    // Mismatched shapes would read outside the matrices: refuse them.
+    if (a.cols() != n || b.rows() != n || c.cols() != n || d.rows() != p || d.cols() != m) {
+      return false;
+    }
     n_ = n;
     m_ = m;
     p_ = p;
