@@ -192,6 +192,26 @@ double natural_gain(const SmlcConfig& c) {
   return c.K > 0 ? c.KL * scale * h / c.K : std::numeric_limits<double>::infinity();
 }
 
+// Lowest grid frequency where Re(T0 e^{j w lead dt}) <= 0 (index), or -1.
+int first_non_positive(const Vector& f, const ComplexVector& t0, double dt, int lead) {
+  for (Eigen::Index i = 0; i < f.size(); ++i) {
+    const double w = 2.0 * std::numbers::pi * f(i) * dt * lead;
+    if (!((t0(i) * std::polar(1.0, w)).real() > 0)) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+Vector phase_grid(const ConvergenceInputs& in) {
+  const double nyq = 0.5 * in.sample_rate_hz;
+  const int n = in.frequency_grid_points;
+  Vector f(n);
+  const double f_lo = std::min(0.01 / in.smlc.period_s, 1.0);
+  for (int i = 0; i < n; ++i) {
+    f(i) = f_lo + (nyq * (1.0 - 1e-6) - f_lo) * static_cast<double>(i) / (n - 1);
+  }
+  return f;
+}
+
 }  // namespace
 
 const char* to_string(Verdict v) noexcept {
@@ -267,13 +287,7 @@ FrequencyCheck frequency_check(const ConvergenceInputs& in) {
   throw_if_problems(in);
   const double fs = in.sample_rate_hz;
   const double nyq = 0.5 * fs;
-  const int n = in.frequency_grid_points;
-  // Linear grid (0, Nyquist), plus a log start so that low limits are found too.
-  Vector f(n);
-  const double f_lo = std::min(0.01 / in.smlc.period_s, 1.0);
-  for (int i = 0; i < n; ++i) {
-    f(i) = f_lo + (nyq * (1.0 - 1e-6) - f_lo) * static_cast<double>(i) / (n - 1);
-  }
+  const Vector f = phase_grid(in);
   const ComplexVector t = learning_loop_response(in, f);
   FrequencyCheck out;
   out.phase_limit_hz = std::numeric_limits<double>::infinity();
@@ -282,20 +296,16 @@ FrequencyCheck frequency_check(const ConvergenceInputs& in) {
     one(0) = x;
     return learning_loop_response(in, one)(0).real();
   };
-  if (!(t(0).real() > 0)) {
+  const int i = first_non_positive(f, t, 1.0 / fs, 0);
+  if (i == 0) {
     out.phase_limit_hz = f(0);
-  } else {
-    for (int i = 1; i < n; ++i) {
-      if (!(t(i).real() > 0)) {
-        double lo = f(i - 1), hi = f(i);
-        for (int it = 0; it < 60; ++it) {
-          const double mid = 0.5 * (lo + hi);
-          (re_at(mid) > 0 ? lo : hi) = mid;
-        }
-        out.phase_limit_hz = 0.5 * (lo + hi);
-        break;
-      }
+  } else if (i > 0) {
+    double lo = f(i - 1), hi = f(i);
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (re_at(mid) > 0 ? lo : hi) = mid;
     }
+    out.phase_limit_hz = 0.5 * (lo + hi);
   }
   const double period = in.smlc.period_s;
   out.basis_content_hz = in.smlc.N / (2.0 * period);
@@ -397,18 +407,37 @@ ConvergenceReport analyze_convergence(const ConvergenceInputs& in) {
                       " keeps it below");
   }
   if (diverging) {
-    // The lead that brings the phase at the basis content frequency back to 0.
-    const double fc = std::min(r.frequency.basis_content_hz, 0.45 * in.sample_rate_hz);
+    // The smallest lead that moves the phase limit above the basis content, else the lead that
+    // moves it furthest (scanned on the grid; the limit moves with the lead because the update
+    // then correlates s with the regressor of lead samples earlier).
     ConvergenceInputs no_lead = in;
     no_lead.smlc.lead_samples = 0;
-    Vector f(1);
-    f(0) = fc;
-    const double ph = std::arg(learning_loop_response(no_lead, f)(0));
-    const double lead = -ph / (2.0 * std::numbers::pi * fc / in.sample_rate_hz);
-    if (lead > 0.5) {
-      r.hints.push_back("add phase lead: lead_samples ~ " + std::to_string(std::lround(lead)) +
-                        " (the phase of w~ -> K s at " + fixed(fc, 1) + " Hz is " +
-                        fixed(ph * 180.0 / std::numbers::pi, 1) + " deg)");
+    const Vector f = phase_grid(in);
+    const ComplexVector t0 = learning_loop_response(no_lead, f);
+    const double dt = 1.0 / in.sample_rate_hz;
+    int best_lead = 0;
+    double best_limit = -1;
+    bool enough = false;
+    for (int lead = 0; lead <= 64; ++lead) {
+      const int i = first_non_positive(f, t0, dt, lead);
+      const double lim = i < 0 ? std::numeric_limits<double>::infinity() : f(i);
+      if (lim > r.frequency.basis_content_hz) {
+        best_lead = lead;
+        best_limit = lim;
+        enough = true;
+        break;
+      }
+      if (lim > best_limit) {
+        best_limit = lim;
+        best_lead = lead;
+      }
+    }
+    if (best_lead != in.smlc.lead_samples && best_limit > limit) {
+      r.hints.push_back("add phase lead: lead_samples = " + std::to_string(best_lead) +
+                        " moves the phase limit to " +
+                        (std::isfinite(best_limit) ? fixed(best_limit, 1) + " Hz" : "Nyquist") +
+                        (enough ? " (above the basis content)" : " (the most any lead gives)") +
+                        "; check it with this analysis");
     }
     if (r.natural_gain > 4.0) {
       r.hints.push_back("lower K_L: the natural gain K_L h/K = " + fixed(r.natural_gain, 3) +
