@@ -5,7 +5,8 @@
 /// hat Phi_i(x) = max(0, 1 - |x - i|), support d = 2h (Eq. 14), periodic with period N, so there
 /// are N independent coefficients (Phi_0 and Phi_N are one hat). The kernel Ker(t, tau) (Fig. 4)
 /// is a triangle of base width sp centred at t, wrapping around the period. The regressor
-///   z_i(t) = integral_0^T Ker(t, tau) Phi_i(tau) dtau                      (our reading, Eq. 12-13)
+///   z_i(t) = integral_0^T Ker(t, tau) Phi_i(tau) dtau                      (our reading, Eq.
+///   12-13)
 /// is the convolution of two triangles: a piecewise cubic, evaluated here exactly by integrating
 /// the product of two piecewise-linear functions interval by interval (Simpson's rule is exact
 /// for the quadratic product), which has no cancellation for any sp/h.
@@ -42,14 +43,17 @@ inline double z_unit_area(double u, double a) noexcept {
   const double au = u < 0 ? -u : u;
   if (au >= a + 1.0) return 0.0;
   // Breakpoints of the integrand on [-a, a]: kernel at -a, 0, a; hat at u-1, u, u+1.
-  double pts[6] = {-a, 0.0, a, u - 1.0, u, u + 1.0};
-  int n = 0;
-  double sorted[6];
-  for (double p : pts) {
-    const double c = std::clamp(p, -a, a);
-    sorted[n++] = c;
+  // Sorted by insertion (six values, fixed order of operations; std::sort's introsort also
+  // trips GCC 12's -Warray-bounds at -O3).
+  const double pts[6] = {-a, 0.0, a, u - 1.0, u, u + 1.0};
+  constexpr int n = 6;
+  double sorted[n];
+  for (int k = 0; k < n; ++k) {
+    const double c = std::clamp(pts[k], -a, a);
+    int m = k;
+    for (; m > 0 && sorted[m - 1] > c; --m) sorted[m] = sorted[m - 1];
+    sorted[m] = c;
   }
-  std::sort(sorted, sorted + n);
   double sum = 0.0;
   for (int k = 0; k + 1 < n; ++k) {
     const double lo = sorted[k];
