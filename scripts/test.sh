@@ -10,8 +10,8 @@ cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs"
 
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DSMLC_SANITIZE=ON -DSMLC_WERROR=ON \
-  -DSMLC_BUILD_BENCH=OFF -DSMLC_BUILD_EXAMPLES=OFF
+  -DSMLC_BUILD_BENCH=OFF -DSMLC_BUILD_EXAMPLES=OFF -DSMLC_BUILD_ORACLE_TESTS=OFF
 cmake --build build-asan -j"$jobs"
-# The sanitizer build runs everything but the long runs (label slow) and the oracles, whose
-# numbers the Release build already checked.
-ctest --test-dir build-asan --output-on-failure -j"$jobs" -LE "slow|oracle"
+# The sanitizer build runs everything but the long runs (label slow); the oracles, whose numbers
+# the Release build already checked, are not built there.
+ctest --test-dir build-asan --output-on-failure -j"$jobs" -LE slow
