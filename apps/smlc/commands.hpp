@@ -14,5 +14,8 @@ struct CliExit : std::runtime_error {
 };
 
 void add_bode_command(CLI::App& app);
+void add_run_command(CLI::App& app);
+void add_validate_command(CLI::App& app);
+void add_analyze_command(CLI::App& app);
 
 }  // namespace smlc::cli

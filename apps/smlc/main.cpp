@@ -12,6 +12,9 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "smlc " + smlc::version());
   app.require_subcommand(1);
   smlc::cli::add_bode_command(app);
+  smlc::cli::add_run_command(app);
+  smlc::cli::add_validate_command(app);
+  smlc::cli::add_analyze_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -408,7 +408,11 @@ std::string suggest_key(std::string_view unknown) {
 }
 
 std::string range_rule(const KeySpec& s) {
-  const std::string unit = s.unit == "-" ? "" : " " + std::string(s.unit);
+  std::string unit;
+  if (s.unit != "-") {
+    unit = " ";
+    unit += s.unit;
+  }
   const bool has_lo = std::isfinite(s.lo);
   const bool has_hi = std::isfinite(s.hi);
   if (has_lo && has_hi) {

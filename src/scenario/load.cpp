@@ -13,6 +13,7 @@
 #include "smlc/analysis/loop_response.hpp"
 #include "smlc/control/validate.hpp"
 #include "smlc/io/files.hpp"
+#include "smlc/plant/builtin.hpp"
 #include "smlc/scenario/keys.hpp"
 #include "smlc/scenario/scenario.hpp"
 
@@ -532,6 +533,7 @@ PlantConfig build_plant(Loader& L) {
   const double given_delay = L.num("plant.delay_s", p.type == "vcm" ? def.delay_s : 0.0);
   p.vcm.delay_s = given_delay;
   p.delay_s = given_delay;
+  if (p.type != "vcm") p.delay_convention = "table1";
   if (p.type == "vcm" && p.delay_convention == "transport") {
     const double zoh = 0.5 / 11000.0;
     p.delay_s = given_delay - zoh;
@@ -667,10 +669,13 @@ StateSpace discrete_plant(const Scenario& s) {
   const PlantConfig& p = s.plant;
   const double fs = s.sample_rate_hz * p.substeps;
   const double dt = 1.0 / fs;
-  if (p.type == "vcm") {
-    VcmParameters v = p.vcm;
-    v.delay_s = p.delay_s;
-    return vcm_discrete(fs, v, p.delay_model, p.pade_order);
+  if (p.type == "vcm" || p.type == "vcm_rigid") {
+    PlantOptions o;
+    o.vcm = p.vcm;
+    o.delay = p.delay_model;
+    o.pade_order = p.pade_order;
+    o.delay_convention = parse_delay_convention(p.delay_convention);
+    return builtin_plant_discrete(p.type, fs, o);
   }
   StateSpace cont;
   if (p.a.size() > 0 || p.type == "ss") {

@@ -144,6 +144,8 @@ class MetricsAccumulator {
   /// The next samples, in order (e and u of equal length).
   void add(std::span<const double> e_um, std::span<const double> u_a);
   [[nodiscard]] std::int64_t samples() const noexcept { return n_; }
+  /// The error samples kept (the last ones, from the start of the kept windows).
+  [[nodiscard]] std::span<const double> kept_error() const noexcept { return e_kept_; }
   [[nodiscard]] ControllerMetrics finish() const;
 
  private:

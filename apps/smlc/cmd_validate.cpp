@@ -1,0 +1,32 @@
+// smlc validate FILE [--set k=v]... : every problem, or "ok" with the resolved configuration.
+#include <iostream>
+
+#include "commands.hpp"
+#include "scenario_cli.hpp"
+
+namespace smlc::cli {
+
+void add_validate_command(CLI::App& app) {
+  struct Options {
+    std::string file;
+    std::vector<std::string> set;
+    bool json = false;
+    bool keys = false;
+  };
+  auto opt = std::make_shared<Options>();
+  auto* cmd = app.add_subcommand(
+      "validate",
+      "Check a scenario: prints every problem (file:line:column: key = value: rule) and exits "
+      "2, or prints \"ok\" and the resolved configuration (TOML, every key).\n"
+      "Example: smlc validate scenarios/examples/vcm_60hz_pd_vs_smlc.toml --set "
+      "controllers.smlc.N=4000");
+  cmd->add_option("FILE", opt->file, "scenario file (TOML, or a summary.json)")->required();
+  cmd->add_option("--set", opt->set, "override a key: --set key=value (repeatable)");
+  cmd->add_flag("--json", opt->json, "print the resolved configuration as JSON");
+  cmd->callback([opt] {
+    const scenario::Scenario s = load_or_exit("validate", opt->file, opt->set);
+    std::cout << "ok\n" << (opt->json ? scenario::to_json(s) + "\n" : scenario::to_toml(s));
+  });
+}
+
+}  // namespace smlc::cli

@@ -1,0 +1,13 @@
+#pragma once
+/// Text for the terminal: the headline-metrics table of a run. Real-time: no.
+#include <string>
+
+#include "smlc/scenario/run.hpp"
+
+namespace smlc::scenario {
+
+/// One line per controller: status, steady RMS, the fundamental's amplitude, periods to 1 %,
+/// control effort, predicted convergence factor.
+[[nodiscard]] std::string headline_table(const RunOutput& run);
+
+}  // namespace smlc::scenario

@@ -1,0 +1,67 @@
+#pragma once
+/// Running a validated scenario: the simulator's spec from the scenario, the convergence
+/// prediction of each learning controller, the run, and the metrics of DESIGN.md sections 6-7
+/// computed from the streamed record (every sample, whatever the recording decimation).
+/// Real-time: no.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "smlc/analysis/convergence.hpp"
+#include "smlc/analysis/metrics.hpp"
+#include "smlc/scenario/scenario.hpp"
+#include "smlc/sim/simulation.hpp"
+
+namespace smlc::scenario {
+
+/// The simulator's spec of a scenario (no callback set).
+[[nodiscard]] sim::SimulationSpec simulation_spec(const Scenario& s);
+
+/// The convergence analysis inputs of a learning controller of the scenario (the plant at the
+/// controller rate, the sensor delay folded into the plant as z^-D).
+[[nodiscard]] analysis::ConvergenceInputs convergence_inputs(const Scenario& s,
+                                                             const ControllerConfig& c);
+
+/// The discrete plant at the controller rate with the sensor delay z^-D in front of the output
+/// (what the controller's loop sees).
+[[nodiscard]] StateSpace loop_plant(const Scenario& s);
+
+/// The linear part (w~ = 0, Q = 0) of a controller as a PidConfig.
+[[nodiscard]] PidConfig linear_part(const ControllerConfig& c);
+
+struct ControllerOutcome {
+  std::string name;
+  bool learning = false;
+  sim::RunStatus status = sim::RunStatus::kOk;
+  std::optional<double> diverged_at_s;
+  std::string diverged_cause;  ///< "non_finite" | "bound" | ""
+  analysis::ControllerMetrics metrics;
+  std::optional<analysis::ConvergenceReport> convergence;  ///< learning controllers, analyzed
+  std::optional<std::string> convergence_error;            ///< why the analysis failed
+  analysis::Psd psd;  ///< Welch PSD of e over the averaging window (empty if none), um^2/Hz
+};
+
+struct RunOptions {
+  bool analyze = true;  ///< predict convergence of the learning controllers
+  bool psd = true;      ///< compute the spectra
+};
+
+struct RunOutput {
+  Scenario scenario;
+  analysis::RecordGeometry geometry;
+  sim::SimulationResult sim;
+  std::vector<ControllerOutcome> controllers;  ///< in scenario order
+  std::vector<std::string> warnings;           ///< printed before the run by the CLI
+  double wall_s = 0;                           ///< simulation wall time
+};
+
+/// The prediction alone (for warnings before a run and `smlc analyze`): one outcome per
+/// learning controller with `convergence` set, and warnings for predicted divergence.
+void predict_convergence(const Scenario& s, std::vector<ControllerOutcome>& out,
+                         std::vector<std::string>& warnings);
+
+/// Runs the scenario. Throws std::runtime_error when the simulator refuses the spec (a bug:
+/// the scenario was validated) and std::invalid_argument passes through.
+[[nodiscard]] RunOutput run_scenario(const Scenario& s, const RunOptions& options = {});
+
+}  // namespace smlc::scenario

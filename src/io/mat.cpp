@@ -1,0 +1,124 @@
+// The MATLAB .mat export (libmatio, level 5, uncompressed, fixed header text).
+#include <matio.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <stdexcept>
+
+#include "smlc/io/files.hpp"
+#include "smlc/io/results.hpp"
+
+namespace smlc::io {
+namespace {
+
+std::string var_name(std::string s) {
+  for (char& c : s) {
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  }
+  return s.substr(0, 63);
+}
+
+class MatFile {
+ public:
+  explicit MatFile(const std::string& path) : path_(path) {
+    mat_ = Mat_CreateVer(path.c_str(), mat_header_text().c_str(), MAT_FT_MAT5);
+    if (!mat_) throw std::runtime_error("cannot create the .mat file " + path);
+  }
+  ~MatFile() {
+    if (mat_) Mat_Close(mat_);
+  }
+  MatFile(const MatFile&) = delete;
+  MatFile& operator=(const MatFile&) = delete;
+
+  void column(const std::string& name, std::vector<double> v) {
+    std::size_t dims[2] = {v.size(), 1};
+    write(Mat_VarCreate(var_name(name).c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, v.data(), 0),
+          name);
+  }
+  void scalar(const std::string& name, double v) { column(name, {v}); }
+  void text(const std::string& name, const std::string& s) {
+    std::size_t dims[2] = {1, s.size()};
+    write(Mat_VarCreate(var_name(name).c_str(), MAT_C_CHAR, MAT_T_UINT8, 2, dims,
+                        const_cast<char*>(s.data()), 0),
+          name);
+  }
+  void close() {
+    if (mat_ && Mat_Close(mat_) != 0) {
+      mat_ = nullptr;
+      throw std::runtime_error("cannot finish the .mat file " + path_);
+    }
+    mat_ = nullptr;
+  }
+
+ private:
+  void write(matvar_t* v, const std::string& name) {
+    if (!v) throw std::runtime_error("cannot create .mat variable " + name);
+    const int rc = Mat_VarWrite(mat_, v, MAT_COMPRESSION_NONE);
+    Mat_VarFree(v);
+    if (rc != 0) throw std::runtime_error("cannot write .mat variable " + name + " to " + path_);
+  }
+  std::string path_;
+  mat_t* mat_ = nullptr;
+};
+
+}  // namespace
+
+std::string mat_header_text() {
+  return "MATLAB 5.0 MAT-file, written by smlc (sliding-mode based learning control); "
+         "fixed header for reproducible bytes";
+}
+
+std::string mat_bytes(const scenario::RunOutput& run) {
+  std::string tmpl = (std::filesystem::temp_directory_path() / "smlc-mat-XXXXXX").string();
+  const int fd = ::mkstemp(tmpl.data());
+  if (fd < 0) throw std::runtime_error("cannot create a temporary file for the .mat export");
+  ::close(fd);
+  const std::string path = tmpl;
+  try {
+    MatFile m(path);
+    const auto n = run.sim.time_s.size();
+    m.column("t_s", run.sim.time_s);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    auto padded = [&](const std::vector<double>& v) {
+      std::vector<double> out(n, nan);
+      std::copy(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(std::min(v.size(), n)),
+                out.begin());
+      return out;
+    };
+    for (std::size_t i = 0; i < run.controllers.size(); ++i) {
+      const auto& c = run.controllers[i];
+      const sim::Trace& t = run.sim.controllers[i].trace;
+      for (const auto& sig : run.scenario.record.signals) {
+        if (sig == "e") m.column("e_" + c.name + "_um", padded(t.e_um));
+        if (sig == "u") m.column("u_" + c.name + "_a", padded(t.u_a));
+        if (sig == "w" && c.learning) m.column("w_" + c.name + "_a", padded(t.w_a));
+        if (sig == "s") m.column("s_" + c.name + "_um_per_s", padded(t.s));
+        if (sig == "y") m.column("y_" + c.name + "_um", padded(t.y_um));
+      }
+      m.column("period_rms_" + c.name + "_um", c.metrics.period_rms_um);
+      m.scalar("steady_rms_" + c.name + "_um", c.metrics.steady_rms_um.value_or(nan));
+      m.scalar("u_rms_" + c.name + "_a", c.metrics.u_rms_a.value_or(nan));
+      m.scalar("u_peak_" + c.name + "_a", c.metrics.u_peak_a.value_or(nan));
+      if (!c.psd.density.empty()) m.column("psd_" + c.name + "_um2_per_hz", c.psd.density);
+    }
+    for (const auto& c : run.controllers) {
+      if (!c.psd.frequency_hz.empty()) {
+        m.column("psd_f_hz", c.psd.frequency_hz);
+        break;
+      }
+    }
+    m.text("summary_json", summary_json(run));
+    m.close();
+    std::string bytes = read_text_file(path);
+    std::filesystem::remove(path);
+    return bytes;
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(path, ec);
+    throw;
+  }
+}
+
+}  // namespace smlc::io

@@ -1,0 +1,190 @@
+#include "smlc/io/results.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "../scenario/detail.hpp"
+#include "smlc/io/files.hpp"
+#include "smlc/version.hpp"
+
+namespace smlc::io {
+
+using ojson = nlohmann::ordered_json;
+
+std::string shortest(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+namespace {
+
+ojson opt(const std::optional<double>& v) {
+  return v && std::isfinite(*v) ? ojson(*v) : ojson(nullptr);
+}
+ojson opt_int(const std::optional<int>& v) { return v ? ojson(*v) : ojson(nullptr); }
+ojson finite_or_null(double v) { return std::isfinite(v) ? ojson(v) : ojson(nullptr); }
+
+ojson list(const std::vector<double>& v) {
+  ojson a = ojson::array();
+  for (double x : v) a.push_back(finite_or_null(x));
+  return a;
+}
+
+}  // namespace
+
+std::string summary_json(const scenario::RunOutput& run) {
+  const scenario::Scenario& s = run.scenario;
+  ojson o;
+  o["schema_version"] = kSchemaVersion;
+  o["scenario"] = s.name;
+  o["smlc_version"] = version();
+  o["seed"] = s.seed;
+  o["config"] = scenario::detail::resolved_tree(s);
+  o["ticks"] = run.sim.ticks;
+  o["metrics_period_s"] = s.period_s();
+  o["repeat_window_samples"] = run.geometry.window_samples;
+  o["repeat_window_periods"] = run.geometry.window_periods;
+  o["repeat_window_exact"] = run.geometry.repeat_window_exact;
+  o["divergence_bound_um"] = finite_or_null(run.sim.divergence_bound_um);
+  ojson& cs = o["controllers"];
+  cs = ojson::object();
+  const ojson cfg = scenario::detail::resolved_tree(s)["controllers"];
+  for (std::size_t i = 0; i < run.controllers.size(); ++i) {
+    const scenario::ControllerOutcome& c = run.controllers[i];
+    ojson& j = cs[c.name];
+    j["kind"] = c.learning ? "learning" : "baseline";
+    j["gains"] = cfg[c.name];
+    j["status"] = to_string(c.status);
+    j["diverged_at_s"] = opt(c.diverged_at_s);
+    j["diverged_cause"] = c.diverged_cause.empty() ? ojson(nullptr) : ojson(c.diverged_cause);
+    const analysis::ControllerMetrics& m = c.metrics;
+    ojson& mj = j["metrics"];
+    mj["period_rms_um"] = list(m.period_rms_um);
+    mj["period_peak_to_peak_um"] = list(m.period_peak_to_peak_um);
+    mj["steady_rms_um"] = opt(m.steady_rms_um);
+    mj["peak_to_peak_um"] = opt(m.peak_to_peak_um);
+    mj["three_sigma_um"] = opt(m.three_sigma_um);
+    ojson h = ojson::object();
+    for (const auto& [f, a] : m.harmonics_um) h[analysis::frequency_key(f)] = finite_or_null(a);
+    mj["harmonics_um"] = h;
+    mj["periods_to_10pct"] = opt_int(m.periods_to_10pct);
+    mj["periods_to_1pct"] = opt_int(m.periods_to_1pct);
+    mj["u_rms_a"] = opt(m.u_rms_a);
+    mj["u_peak_a"] = opt(m.u_peak_a);
+    mj["rpe_peak_to_peak_um"] = opt(m.rpe_peak_to_peak_um);
+    mj["nrpe_3sigma_um"] = opt(m.nrpe_3sigma_um);
+    mj["steady_window_s"] =
+        m.steady_end > m.steady_begin
+            ? ojson::array({static_cast<double>(m.steady_begin) / s.sample_rate_hz,
+                            static_cast<double>(m.steady_end) / s.sample_rate_hz})
+            : ojson(nullptr);
+    if (c.learning) {
+      if (c.convergence) {
+        mj["convergence_factor"] = finite_or_null(c.convergence->exact.factor_per_period);
+        mj["convergence_factor_basis"] = "predicted per period, Q = 0 unquantised linearisation";
+        mj["phase_limit_hz"] = finite_or_null(c.convergence->frequency.phase_limit_hz);
+        mj["convergence_verdict"] = analysis::to_string(c.convergence->verdict);
+      } else {
+        mj["convergence_factor"] = nullptr;
+        mj["phase_limit_hz"] = nullptr;
+      }
+    }
+    const sim::ControllerResult& r = run.sim.controllers[i];
+    j["ticks_completed"] = r.ticks_completed;
+    j["nonfinite_measurements"] = r.nonfinite_measurements;
+    j["saturated_ticks"] = r.saturated_ticks;
+  }
+  o["warnings"] = run.warnings;
+  return o.dump(2) + "\n";
+}
+
+namespace {
+
+struct Column {
+  std::string name;
+  const std::vector<double>* data;
+};
+
+std::vector<Column> columns(const scenario::RunOutput& run) {
+  std::vector<Column> cols;
+  for (std::size_t i = 0; i < run.controllers.size(); ++i) {
+    const auto& c = run.controllers[i];
+    const sim::Trace& t = run.sim.controllers[i].trace;
+    for (const auto& sig : run.scenario.record.signals) {
+      if (sig == "e") cols.push_back({"e_" + c.name + "_um", &t.e_um});
+      if (sig == "u") cols.push_back({"u_" + c.name + "_a", &t.u_a});
+      if (sig == "w" && c.learning) cols.push_back({"w_" + c.name + "_a", &t.w_a});
+      if (sig == "s") cols.push_back({"s_" + c.name + "_um_per_s", &t.s});
+      if (sig == "y") cols.push_back({"y_" + c.name + "_um", &t.y_um});
+    }
+  }
+  return cols;
+}
+
+}  // namespace
+
+std::string timeseries_csv(const scenario::RunOutput& run) {
+  const auto cols = columns(run);
+  std::string out = "t_s";
+  for (const auto& c : cols) {
+    out += ',';
+    out += c.name;
+  }
+  out += "\n";
+  const std::vector<double>& t = run.sim.time_s;
+  out.reserve(t.size() * (cols.size() + 1) * 22);
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    out += shortest(t[k]);
+    for (const auto& c : cols) {
+      out += ',';
+      if (k < c.data->size()) out += shortest((*c.data)[k]);
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+std::string psd_csv(const scenario::RunOutput& run) {
+  std::vector<const scenario::ControllerOutcome*> with;
+  for (const auto& c : run.controllers) {
+    if (!c.psd.density.empty()) with.push_back(&c);
+  }
+  std::string out = "f_hz";
+  for (const auto* c : with) {
+    out += ",psd_";
+    out += c->name;
+    out += "_um2_per_hz";
+  }
+  out += "\n";
+  if (with.empty()) return out;
+  const auto& f = with.front()->psd.frequency_hz;
+  for (std::size_t k = 0; k < f.size(); ++k) {
+    out += shortest(f[k]);
+    for (const auto* c : with) {
+      out += ',';
+      out += shortest(c->psd.density[k]);
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+void write_results(const scenario::RunOutput& run, const std::filesystem::path& dir,
+                   const WriteOptions& options) {
+  ensure_directory(dir);
+  write_file_atomic(dir / "timeseries.csv", timeseries_csv(run));
+  write_file_atomic(dir / "psd.csv", psd_csv(run));
+  write_file_atomic(dir / (run.scenario.name + ".mat"), mat_bytes(run));
+  write_file_atomic(dir / "summary.json", summary_json(run));
+  if (options.plots) {
+    const std::string d = dir.string();
+    run_plot_script("plot_run.py", {"--dir", d, "--kind", "error"}, dir / "error.png");
+    run_plot_script("plot_run.py", {"--dir", d, "--kind", "period_rms"}, dir / "period_rms.png");
+    run_plot_script("plot_run.py", {"--dir", d, "--kind", "spectrum"}, dir / "spectrum.png");
+  }
+}
+
+}  // namespace smlc::io

@@ -1,0 +1,50 @@
+#include "smlc/scenario/report.hpp"
+
+#include <cstdio>
+
+namespace smlc::scenario {
+
+namespace {
+std::string num(const std::optional<double>& v, const char* fmt = "%.4g") {
+  if (!v) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, *v);
+  return buf;
+}
+}  // namespace
+
+std::string headline_table(const RunOutput& run) {
+  std::string out;
+  char line[512];
+  std::snprintf(line, sizeof line, "%-14s %-9s %14s %14s %10s %10s %10s %12s\n", "controller",
+                "status", "steady_rms_um", "f0_amp_um", "to_10pct", "to_1pct", "u_rms_a",
+                "conv_factor");
+  out += line;
+  const double f0 = run.scenario.disturbance.f0_hz;
+  for (const ControllerOutcome& c : run.controllers) {
+    std::optional<double> f0_amp;
+    if (auto it = c.metrics.harmonics_um.find(f0); it != c.metrics.harmonics_um.end()) {
+      f0_amp = it->second;
+    }
+    const auto periods = [](const std::optional<int>& p) {
+      return p ? std::to_string(*p) : std::string("never");
+    };
+    std::optional<double> factor;
+    if (c.convergence) factor = c.convergence->exact.factor_per_period;
+    std::string status = to_string(c.status);
+    if (c.diverged_at_s) {
+      char at[64];
+      std::snprintf(at, sizeof at, "@%.4gs", *c.diverged_at_s);
+      status += at;
+    }
+    std::snprintf(line, sizeof line, "%-14s %-9s %14s %14s %10s %10s %10s %12s\n", c.name.c_str(),
+                  status.c_str(), num(c.metrics.steady_rms_um).c_str(), num(f0_amp).c_str(),
+                  periods(c.metrics.periods_to_10pct).c_str(),
+                  periods(c.metrics.periods_to_1pct).c_str(), num(c.metrics.u_rms_a).c_str(),
+                  c.learning ? num(factor, "%.6g").c_str() : "");
+    out += line;
+  }
+  return out;
+}
+
+}  // namespace smlc::scenario

@@ -1,0 +1,189 @@
+#include "smlc/scenario/run.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "smlc/analysis/loop_response.hpp"
+
+namespace smlc::scenario {
+
+sim::SimulationSpec simulation_spec(const Scenario& s) {
+  sim::SimulationSpec spec;
+  spec.plant.discrete = discrete_plant(s);
+  spec.plant.substeps = s.plant.substeps;
+  spec.sample_rate_hz = s.sample_rate_hz;
+  spec.ticks = s.ticks();
+  const DisturbanceConfig& d = s.disturbance;
+  CompositeSinusoid cs;
+  cs.f0_hz = d.f0_hz;
+  cs.bias = d.bias_a;
+  for (std::size_t i = 0; i < d.harmonic_orders.size(); ++i) {
+    cs.harmonics.push_back({d.harmonic_orders[i], d.harmonic_amplitudes_a[i],
+                            i < d.harmonic_phases_rad.size() ? d.harmonic_phases_rad[i] : 0.0});
+  }
+  spec.input_disturbance.sinusoids.push_back(cs);
+  if (d.input_noise_std_a > 0) {
+    spec.input_disturbance.noises.push_back({d.input_noise_std_a, sim::kInputNoiseStream});
+  }
+  if (s.sensor.noise_std_um > 0) {
+    spec.measurement.noises.push_back({s.sensor.noise_std_um, sim::kMeasurementNoiseStream});
+  }
+  if (!d.rro_um.empty()) spec.reference.runouts.push_back({d.f0_hz, d.rro_um});
+  spec.sensor.resolution_um = s.sensor.quantization_um;
+  spec.sensor.delay_samples = s.sensor.delay_samples;
+  spec.actuator.limit_a = s.actuator_saturation_a;
+  for (const ControllerConfig& c : s.controllers) {
+    sim::ControllerSpec cs2;
+    cs2.name = c.name;
+    cs2.kind = c.learning ? sim::ControllerKind::kSmlc : sim::ControllerKind::kPid;
+    cs2.pid = c.pid;
+    cs2.smlc = c.smlc;
+    spec.controllers.push_back(cs2);
+  }
+  const auto has = [&](const char* sig) {
+    for (const auto& x : s.record.signals) {
+      if (x == sig) return true;
+    }
+    return false;
+  };
+  spec.record.e = has("e");
+  spec.record.u = has("u");
+  spec.record.w = has("w");
+  spec.record.s = has("s");
+  spec.record.measurement = has("y");
+  spec.record.decimation = s.record.decimation;
+  spec.metrics_period_s = s.period_s();
+  spec.divergence.bound_um = s.divergence_bound_um;
+  spec.divergence.factor = s.divergence_bound_factor;
+  spec.seed = s.seed;
+  return spec;
+}
+
+StateSpace loop_plant(const Scenario& s) {
+  Scenario at_fs = s;
+  at_fs.plant.substeps = 1;
+  if (at_fs.plant.dt_s > 0) at_fs.plant.dt_s = 1.0 / s.sample_rate_hz;
+  const StateSpace p = discrete_plant(at_fs);
+  if (s.sensor.delay_samples == 0) return p;
+  return series(p, discrete_delay(s.sensor.delay_samples, p.dt()));
+}
+
+PidConfig linear_part(const ControllerConfig& c) {
+  if (!c.learning) return {c.pid.K, c.pid.Lambda, c.pid.Gamma, 0.0};
+  return {c.smlc.K, c.smlc.Lambda, c.smlc.Gamma, 0.0};
+}
+
+analysis::ConvergenceInputs convergence_inputs(const Scenario& s, const ControllerConfig& c) {
+  analysis::ConvergenceInputs in;
+  in.plant = loop_plant(s);
+  in.sample_rate_hz = s.sample_rate_hz;
+  in.smlc = c.smlc;
+  return in;
+}
+
+void predict_convergence(const Scenario& s, std::vector<ControllerOutcome>& out,
+                         std::vector<std::string>& warnings) {
+  for (const ControllerConfig& c : s.controllers) {
+    if (!c.learning) continue;
+    ControllerOutcome* o = nullptr;
+    for (auto& x : out) {
+      if (x.name == c.name) o = &x;
+    }
+    if (!o) {
+      out.push_back({});
+      o = &out.back();
+      o->name = c.name;
+      o->learning = true;
+    }
+    try {
+      o->convergence = analysis::analyze_convergence(convergence_inputs(s, c));
+      const auto& r = *o->convergence;
+      if (r.verdict == analysis::Verdict::kDiverges ||
+          r.verdict == analysis::Verdict::kFeedbackUnstable) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf,
+                      "predicted to diverge: convergence factor %.6g per period (Q = 0, "
+                      "unquantised linearisation), phase limit %.6g Hz",
+                      r.exact.factor_per_period, r.frequency.phase_limit_hz);
+        std::string w = "controllers." + c.name + ": " + buf;
+        for (const auto& h : r.hints) w += "; " + h;
+        warnings.push_back(w);
+      }
+    } catch (const std::exception& e) {
+      o->convergence_error = e.what();
+      warnings.push_back("controllers." + c.name +
+                         ": convergence analysis not available: " + e.what());
+    }
+  }
+}
+
+RunOutput run_scenario(const Scenario& s, const RunOptions& options) {
+  RunOutput out;
+  out.scenario = s;
+  out.geometry = analysis::record_geometry(s.sample_rate_hz, s.period_s());
+  for (const ControllerConfig& c : s.controllers) {
+    ControllerOutcome o;
+    o.name = c.name;
+    o.learning = c.learning;
+    out.controllers.push_back(o);
+  }
+  if (options.analyze) predict_convergence(s, out.controllers, out.warnings);
+  sim::SimulationSpec spec = simulation_spec(s);
+  const std::vector<double> harmonics = s.harmonic_frequencies_hz();
+  std::vector<analysis::MetricsAccumulator> acc;
+  for (std::size_t i = 0; i < s.controllers.size(); ++i) {
+    acc.emplace_back(out.geometry, spec.ticks, harmonics);
+  }
+  spec.on_block = [&](const sim::BlockView& v) {
+    auto& a = acc[static_cast<std::size_t>(v.controller)];
+    if (v.first_tick == 0 && a.samples() > 0) {
+      a = analysis::MetricsAccumulator(out.geometry, spec.ticks, harmonics);  // a rerun pass
+    }
+    a.add(v.e_um, v.u_a);
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  out.sim = sim::simulate(spec);
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double baseline_rms = std::nan("");
+  for (std::size_t i = 0; i < s.controllers.size(); ++i) {
+    ControllerOutcome& o = out.controllers[i];
+    const sim::ControllerResult& r = out.sim.controllers[i];
+    o.status = r.status;
+    o.diverged_at_s = r.diverged_at_s;
+    o.diverged_cause = r.status == sim::RunStatus::kDiverged ? to_string(r.diverged_cause) : "";
+    o.metrics = acc[i].finish();
+    if (o.status == sim::RunStatus::kDiverged) {
+      // A diverged controller has no steady state: its window metrics are null.
+      const auto periods = o.metrics.period_rms_um;
+      const auto p2p = o.metrics.period_peak_to_peak_um;
+      const auto peak = o.metrics.u_peak_a;
+      o.metrics = {};
+      o.metrics.period_rms_um = periods;
+      o.metrics.period_peak_to_peak_um = p2p;
+      o.metrics.u_peak_a = peak;
+    }
+    if (options.psd && o.status == sim::RunStatus::kOk) {
+      const auto kept = acc[i].kept_error();
+      const analysis::SampleRange avg = analysis::averaging_window(out.geometry, spec.ticks);
+      if (avg.size() >= 2 && static_cast<std::int64_t>(kept.size()) >= avg.size()) {
+        o.psd =
+            analysis::welch_psd(kept.subspan(kept.size() - static_cast<std::size_t>(avg.size())),
+                                s.sample_rate_hz, analysis::default_segment_samples(out.geometry));
+      }
+    }
+    if (!o.learning && std::isnan(baseline_rms) && o.name.rfind("pd", 0) == 0 &&
+        o.metrics.steady_rms_um) {
+      baseline_rms = *o.metrics.steady_rms_um;
+    }
+  }
+  for (std::size_t i = 0; i < out.controllers.size(); ++i) {
+    ControllerOutcome& o = out.controllers[i];
+    if (o.status == sim::RunStatus::kOk) {
+      analysis::set_periods_to_fraction(o.metrics, baseline_rms);
+    }
+  }
+  return out;
+}
+
+}  // namespace smlc::scenario
