@@ -48,7 +48,7 @@ double arg_deg(std::complex<double> g) { return std::arg(g) * 180.0 / M_PI; }
 ComplexVector frequency_response(const StateSpace& sys, const Vector& freq_hz) {
   require_siso("frequency_response", sys);
   require_freqs("frequency_response", freq_hz);
-  const detail::HessenbergSiso h(sys);
+  const detail::SisoEvaluator h(sys);
   ComplexVector g(freq_hz.size());
   for (Eigen::Index i = 0; i < freq_hz.size(); ++i) {
     g(i) = h.eval(detail::eval_point(freq_hz(i), sys.dt()));
@@ -67,7 +67,7 @@ ComplexVector frequency_response(const TransferFunction& sys, const Vector& freq
 
 std::vector<ComplexMatrix> frequency_response_mimo(const StateSpace& sys, const Vector& freq_hz) {
   require_freqs("frequency_response_mimo", freq_hz);
-  std::vector<detail::HessenbergSiso> parts;
+  std::vector<detail::SisoEvaluator> parts;
   for (int j = 0; j < sys.ninputs(); ++j) {
     for (int i = 0; i < sys.noutputs(); ++i) parts.emplace_back(sys, j, i);
   }
@@ -246,7 +246,7 @@ Vector unwrapped_phase_deg(const ComplexVector& response) {
 
 namespace {
 /// Phase change from f0 to f1 (deg), subdividing while a step exceeds 45 degrees.
-double phase_step(const detail::HessenbergSiso& h, double dt, double f0, std::complex<double> g0,
+double phase_step(const detail::SisoEvaluator& h, double dt, double f0, std::complex<double> g0,
                   double f1, std::complex<double> g1, int depth) {
   const double step = wrap_deg(arg_deg(g1) - arg_deg(g0));
   if (std::abs(step) <= 45.0 || depth >= 40) return step;
@@ -255,23 +255,66 @@ double phase_step(const detail::HessenbergSiso& h, double dt, double f0, std::co
   return phase_step(h, dt, f0, g0, fm, gm, depth + 1) +
          phase_step(h, dt, fm, gm, f1, g1, depth + 1);
 }
+
+/// arg(x - r) in degrees, continuous in x along the j omega axis (dt == 0) or the unit circle
+/// (dt > 0) for a root r off that path: each case is written so that the principal argument
+/// taken never crosses its branch cut (real part of the argument kept positive).
+double continuous_arg_deg(std::complex<double> x, std::complex<double> r, double theta,
+                          bool discrete) {
+  if (!discrete) {
+    if (r.real() <= 0.0) return arg_deg(x - r);  // Re(x - r) = -Re r >= 0
+    return 180.0 + arg_deg(r - x);               // Re(r - x) > 0
+  }
+  if (std::abs(r) < 1.0) return theta * 180.0 / M_PI + arg_deg(1.0 - r / x);  // Re > 0
+  return arg_deg(-r) + arg_deg(1.0 - x / r);                                  // Re > 0
+}
 }  // namespace
 
 Vector unwrapped_phase_deg(const StateSpace& sys, const Vector& freq_hz) {
   require_siso("unwrapped_phase_deg", sys);
   require_freqs("unwrapped_phase_deg", freq_hz);
-  const detail::HessenbergSiso h(sys);
-  Vector ph(freq_hz.size());
-  if (freq_hz.size() == 0) return ph;
-  std::complex<double> gprev = h.eval(detail::eval_point(freq_hz(0), sys.dt()));
-  double first = arg_deg(gprev);
-  if (first > 0.0) first -= 360.0;
-  ph(0) = first;
-  for (Eigen::Index i = 1; i < freq_hz.size(); ++i) {
-    const std::complex<double> g = h.eval(detail::eval_point(freq_hz(i), sys.dt()));
-    ph(i) = ph(i - 1) + phase_step(h, sys.dt(), freq_hz(i - 1), gprev, freq_hz(i), g, 0);
-    gprev = g;
+  const detail::SisoEvaluator h(sys);
+  const Eigen::Index nf = freq_hz.size();
+  Vector ph(nf);
+  if (nf == 0) return ph;
+  ComplexVector g(nf);
+  for (Eigen::Index i = 0; i < nf; ++i) g(i) = h.eval(detail::eval_point(freq_hz(i), sys.dt()));
+  // The phase of k prod(x - z_i) / prod(x - p_i) as a sum of continuous terms picks the branch
+  // of each point's phase independently of the grid spacing (a delay of many samples, a
+  // lightly damped pair between two grid points). It is used when it agrees with the computed
+  // response to within 20 degrees at every point, else (inaccurate zeros) the grid is subdivided.
+  const ComplexVector z = zeros(sys);
+  const ComplexVector p = poles(sys);
+  Vector sum(nf);
+  for (Eigen::Index i = 0; i < nf; ++i) {
+    const double theta = 2.0 * M_PI * freq_hz(i) * sys.dt();
+    const std::complex<double> x = detail::eval_point(freq_hz(i), sys.dt());
+    double s = 0.0;
+    for (Eigen::Index k = 0; k < z.size(); ++k) {
+      s += continuous_arg_deg(x, z(k), theta, sys.is_discrete());
+    }
+    for (Eigen::Index k = 0; k < p.size(); ++k) {
+      s -= continuous_arg_deg(x, p(k), theta, sys.is_discrete());
+    }
+    sum(i) = s;
   }
+  const double offset = arg_deg(g(0)) - sum(0);
+  bool consistent = true;
+  for (Eigen::Index i = 0; i < nf && consistent; ++i) {
+    const double a = arg_deg(g(i));
+    const double turns = std::round((sum(i) + offset - a) / 360.0);
+    ph(i) = a + 360.0 * turns;
+    if (std::abs(sum(i) + offset - ph(i)) > 20.0 || !std::isfinite(ph(i))) consistent = false;
+  }
+  if (!consistent) {
+    ph(0) = arg_deg(g(0));
+    for (Eigen::Index i = 1; i < nf; ++i) {
+      ph(i) = ph(i - 1) + phase_step(h, sys.dt(), freq_hz(i - 1), g(i - 1), freq_hz(i), g(i), 0);
+    }
+  }
+  // Shift by whole turns so that the first point is in (-360, 0].
+  const double shift = -360.0 * std::ceil(ph(0) / 360.0);
+  ph.array() += shift;
   return ph;
 }
 
@@ -344,7 +387,7 @@ StabilityMargins stability_margins(const StateSpace& loop, double f_min_hz, doub
   if (grid_points < 10) {
     fail(w + ": grid_points = " + std::to_string(grid_points) + ": must be >= 10");
   }
-  const detail::HessenbergSiso h(loop);
+  const detail::SisoEvaluator h(loop);
   const double dt = loop.dt();
   auto lval = [&](double f) { return h.eval(detail::eval_point(f, dt)); };
   const Vector f = logspace_hz(f_min_hz, f_max_hz, grid_points);

@@ -44,12 +44,12 @@ Vector polyadd(const Vector& a, const Vector& b);
 Vector poly_from_roots(const ComplexVector& r);
 std::complex<double> polyval(const Vector& p, std::complex<double> x);
 
-/// G(x) for a SISO realisation already reduced to Hessenberg form (a, b, c, d).
-struct HessenbergSiso {
+/// G(x) = c (x I - a)^-1 b + d for one input/output pair, on the balanced realisation.
+struct SisoEvaluator {
   Matrix a;
   ComplexVector b, c;
   std::complex<double> d;
-  explicit HessenbergSiso(const StateSpace& sys, int input = 0, int output = 0);
+  explicit SisoEvaluator(const StateSpace& sys, int input = 0, int output = 0);
   [[nodiscard]] std::complex<double> eval(std::complex<double> x) const;
 };
 /// The complex point at which a system is evaluated for frequency f: j 2 pi f or e^{j 2 pi f dt}.

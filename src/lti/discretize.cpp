@@ -62,7 +62,9 @@ TransferFunction zpk_to_tf(const ComplexVector& z, const ComplexVector& p, doubl
 
 /// Matched pole-zero map, as Octave's control package (c2d 'matched'): z = e^{sT} for poles and
 /// finite zeros; zeros at infinity go to z = -1 except one; gain matched at the real point s = w_c
-/// (0, or stepped by 0.1/T past poles/zeros within sqrt(eps) of it), z = e^{w_c T}.
+/// (0, or stepped by 0.1/T past poles/zeros near it), z = e^{w_c T}. "Near": within
+/// max(sqrt(eps), 1e-6/T) rad/s: Octave uses sqrt(eps) on exact roots; computed eigenvalues of a
+/// double integrator split by ~sqrt(eps |A|), hence the allowance relative to 1/T.
 TransferFunction matched_from(const ComplexVector& zc, const ComplexVector& pc,
                               const std::function<std::complex<double>(double)>& gc, double t) {
   ComplexVector pd = (pc * t).array().exp();
@@ -71,7 +73,7 @@ TransferFunction matched_from(const ComplexVector& zc, const ComplexVector& pc,
   zd.head(zc.size()) = (zc * t).array().exp();
   zd.tail(extra).setConstant(-1.0);
   double wc = 0.0;
-  const double tol = std::sqrt(std::numeric_limits<double>::epsilon());
+  const double tol = std::max(std::sqrt(std::numeric_limits<double>::epsilon()), 1e-6 / t);
   auto near = [&](double w) {
     for (Eigen::Index i = 0; i < pc.size(); ++i) {
       if (std::abs(pc(i) - w) < tol) return true;
@@ -86,6 +88,10 @@ TransferFunction matched_from(const ComplexVector& zc, const ComplexVector& pc,
   std::complex<double> ratio = gc(wc);
   for (Eigen::Index i = 0; i < pd.size(); ++i) ratio *= (wd - pd(i));
   for (Eigen::Index i = 0; i < zd.size(); ++i) ratio /= (wd - zd(i));
+  if (!std::isfinite(ratio.real()) || !pd.allFinite() || !zd.allFinite()) {
+    fail("c2d: matched: the discrete poles, zeros or gain are not finite (gain " +
+         fmt(ratio.real()) + " matched at s = " + fmt(wc) + " rad/s)");
+  }
   return zpk_to_tf(zd, pd, ratio.real(), t);
 }
 
@@ -134,7 +140,7 @@ StateSpace c2d(const StateSpace& sys, double sample_time_s, C2dMethod method, do
         fail("c2d: matched: sys is " + std::to_string(sys.noutputs()) + "x" +
              std::to_string(sys.ninputs()) + ": the matched method needs a SISO system");
       }
-      const detail::HessenbergSiso h(sys);
+      const detail::SisoEvaluator h(sys);
       const TransferFunction g = matched_from(
           zeros(sys), poles(sys), [&](double w) { return h.eval(w); }, t);
       return ss(g);

@@ -130,43 +130,23 @@ std::complex<double> polyval(const Vector& p, std::complex<double> x) {
   return y;
 }
 
-HessenbergSiso::HessenbergSiso(const StateSpace& sys, int input, int output) {
+SisoEvaluator::SisoEvaluator(const StateSpace& sys, int input, int output) {
   const Vector dscale = balance_scaling(sys.A());
-  const Matrix ab = dscale.cwiseInverse().asDiagonal() * sys.A() * dscale.asDiagonal();
-  const Vector bb = dscale.cwiseInverse().asDiagonal() * sys.B().col(input);
-  const Eigen::RowVectorXd cb = sys.C().row(output) * dscale.asDiagonal();
+  a = dscale.cwiseInverse().asDiagonal() * sys.A() * dscale.asDiagonal();
+  b = (dscale.cwiseInverse().asDiagonal() * sys.B().col(input)).cast<std::complex<double>>();
+  c = (sys.C().row(output) * dscale.asDiagonal()).transpose().cast<std::complex<double>>();
   d = sys.D()(output, input);
-  if (sys.nstates() == 0) return;
-  Eigen::HessenbergDecomposition<Matrix> hess(ab);
-  const Matrix q = hess.matrixQ();
-  a = hess.matrixH();
-  b = (q.transpose() * bb).cast<std::complex<double>>();
-  c = (cb * q).transpose().cast<std::complex<double>>();
 }
 
-std::complex<double> HessenbergSiso::eval(std::complex<double> x) const {
+std::complex<double> SisoEvaluator::eval(std::complex<double> x) const {
   const Eigen::Index n = a.rows();
   if (n == 0) return d;
-  // Solve (x I - H) z = b by Gaussian elimination with partial pivoting on the Hessenberg
-  // structure (only rows k and k+1 can swap): O(n^2), backward stable.
+  // LU with partial pivoting of (x I - A) on the balanced realisation. (A Hessenberg reduction
+  // first would be O(n^2) per point, but its orthogonal mixing of the rigid-body Jordan block
+  // with the 1e5-scale Pade states costs five digits at 1 Hz on the VCM.)
   Eigen::MatrixXcd m = -a.cast<std::complex<double>>();
   m.diagonal().array() += x;
-  Eigen::VectorXcd z = b;
-  for (Eigen::Index k = 0; k + 1 < n; ++k) {
-    if (std::abs(m(k + 1, k)) > std::abs(m(k, k))) {
-      m.row(k).swap(m.row(k + 1));
-      std::swap(z(k), z(k + 1));
-    }
-    if (m(k, k) == 0.0) continue;
-    const std::complex<double> l = m(k + 1, k) / m(k, k);
-    m.row(k + 1).tail(n - k) -= l * m.row(k).tail(n - k);
-    z(k + 1) -= l * z(k);
-  }
-  for (Eigen::Index k = n - 1; k >= 0; --k) {
-    std::complex<double> acc = z(k);
-    for (Eigen::Index j = k + 1; j < n; ++j) acc -= m(k, j) * z(j);
-    z(k) = acc / m(k, k);
-  }
+  const Eigen::VectorXcd z = m.partialPivLu().solve(b);
   return (c.array() * z.array()).sum() + d;
 }
 

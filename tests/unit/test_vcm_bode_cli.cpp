@@ -1,0 +1,174 @@
+// `smlc bode --plant vcm` as DESIGN.md section 6 specifies it: flags, default grid, CSV columns,
+// unwrapped phase with its first point in (-360, 0], the resonance peaks, the PNG, exit codes.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "smlc/lti/lti.hpp"
+#include "smlc/plant/vcm.hpp"
+
+namespace {
+
+struct CliRun {
+  int rc;
+  std::string out;
+};
+
+CliRun run(const std::string& args) {
+  const std::string cmd = std::string(SMLC_CLI) + " " + args + " 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return CliRun{-1, ""};
+  std::string out;
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
+  const int st = ::pclose(p);
+  return CliRun{WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+struct Csv {
+  std::string header;
+  std::vector<std::array<double, 5>> rows;
+};
+
+Csv parse(const std::string& text) {
+  Csv c;
+  std::istringstream in(text);
+  std::getline(in, c.header);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::array<double, 5> r{};
+    std::istringstream ls(line);
+    std::string cell;
+    for (double& v : r) {
+      std::getline(ls, cell, ',');
+      v = std::stod(cell);
+    }
+    c.rows.push_back(r);
+  }
+  return c;
+}
+
+std::filesystem::path temp_dir() {
+  auto d =
+      std::filesystem::temp_directory_path() / ("smlc-bode-test-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+}  // namespace
+
+TEST(BodeCli, ContinuousDefaultGridColumnsAndPeaks) {
+  const CliRun r = run("bode --plant vcm");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const Csv c = parse(r.out);
+  EXPECT_EQ(c.header, "f_hz,re,im,mag_db,phase_deg");
+  ASSERT_EQ(c.rows.size(), 200u);
+  EXPECT_EQ(c.rows.front()[0], 1.0);
+  EXPECT_EQ(c.rows.back()[0], 50e3);
+  EXPECT_GT(c.rows.front()[4], -360.0);
+  EXPECT_LE(c.rows.front()[4], 0.0);
+  // Columns agree with each other and with the library: |re + j im| in dB, and the library's
+  // response of the same model (printed with 17 digits: 1e-15 relative).
+  smlc::Vector f(200);
+  for (size_t i = 0; i < 200; ++i) f(static_cast<Eigen::Index>(i)) = c.rows[i][0];
+  const smlc::ComplexVector g = smlc::frequency_response(smlc::vcm_continuous(), f);
+  for (size_t i = 0; i < 200; ++i) {
+    const auto& row = c.rows[i];
+    const std::complex<double> gi = g(static_cast<Eigen::Index>(i));
+    EXPECT_NEAR(row[1], gi.real(), 1e-15 * std::abs(gi));
+    EXPECT_NEAR(row[2], gi.imag(), 1e-15 * std::abs(gi));
+    EXPECT_NEAR(row[3], 20 * std::log10(std::abs(gi)), 1e-12);
+    const double wrapped = std::remainder(row[4] - std::arg(gi) * 180 / M_PI, 360.0);
+    EXPECT_NEAR(wrapped, 0.0, 1e-9);  // unwrapped phase: same angle modulo 360
+    if (i > 0) {
+      EXPECT_LT(std::abs(row[4] - c.rows[i - 1][4]), 180.0);  // no jumps
+    }
+  }
+  // Resonance peaks: local maxima of mag_db within one grid step (5.6 %) of 5.2 and 6.1 kHz.
+  std::vector<double> peaks;
+  for (size_t i = 1; i + 1 < c.rows.size(); ++i) {
+    if (c.rows[i][3] > c.rows[i - 1][3] && c.rows[i][3] > c.rows[i + 1][3]) {
+      peaks.push_back(c.rows[i][0]);
+    }
+  }
+  ASSERT_EQ(peaks.size(), 2u);
+  EXPECT_NEAR(peaks[0], 5200.0, 0.056 * 5200.0);
+  EXPECT_NEAR(peaks[1], 6100.0, 0.056 * 6100.0);
+}
+
+TEST(BodeCli, DiscreteGridEndsAtNyquistAndListedFrequencies) {
+  const CliRun r = run("bode --plant vcm --sample-rate-hz 100000 --delay exact");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const Csv c = parse(r.out);
+  ASSERT_EQ(c.rows.size(), 200u);
+  EXPECT_EQ(c.rows.back()[0], 50e3);
+  const CliRun r2 = run("bode --plant vcm --sample-rate-hz 1000 --freq-hz 10,100,499.5");
+  ASSERT_EQ(r2.rc, 0) << r2.out;
+  const Csv c2 = parse(r2.out);
+  ASSERT_EQ(c2.rows.size(), 3u);
+  EXPECT_EQ(c2.rows[2][0], 499.5);
+  const smlc::ComplexVector g =
+      smlc::frequency_response(smlc::vcm_discrete(1000.0), (smlc::Vector(1) << 100.0).finished());
+  EXPECT_NEAR(c2.rows[1][1], g(0).real(), 1e-15 * std::abs(g(0)));
+  // Tustin and matched are accepted for the Pade model.
+  EXPECT_EQ(run("bode --sample-rate-hz 20000 --method tustin --freq-hz 100").rc, 0);
+  EXPECT_EQ(run("bode --sample-rate-hz 20000 --method matched --freq-hz 100").rc, 0);
+}
+
+TEST(BodeCli, OutFileAndPlot) {
+  const auto dir = temp_dir();
+  const auto csv = dir / "vcm.csv";
+  const auto png = dir / "vcm.png";
+  const CliRun r = run("bode --plant vcm --out " + csv.string() + " --plot " + png.string());
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_TRUE(r.out.empty()) << r.out;  // CSV went to the file
+  std::ifstream in(csv);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_EQ(parse(ss.str()).rows.size(), 200u);
+  std::ifstream p(png, std::ios::binary);
+  std::array<char, 8> sig{};
+  p.read(sig.data(), 8);
+  EXPECT_EQ(std::string(sig.data() + 1, 3), "PNG");
+  EXPECT_GT(std::filesystem::file_size(png), 10000u);
+  // Nothing else left in the folder (temporary files are renamed or removed).
+  int files = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir)) ++files;
+  EXPECT_EQ(files, 2);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(BodeCli, BadInputExitsWithUsageError) {
+  CliRun r = run("bode --plant vcm --delay exact");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("--delay exact: an exact delay exists only in discrete time"),
+            std::string::npos)
+      << r.out;
+  r = run("bode --plant vcm --pade-order 11");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("pade: order = 11: must be in 1..10"), std::string::npos) << r.out;
+  r = run("bode --plant vcmx");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("plant = \"vcmx\": unknown built-in plant"), std::string::npos) << r.out;
+  r = run("bode --sample-rate-hz 1000 --freq-hz 600");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("--freq-hz value 600: must be finite and > 0 Hz and <= the Nyquist "
+                       "frequency 500 Hz"),
+            std::string::npos)
+      << r.out;
+  r = run("bode --sample-rate-hz 100000 --delay exact --method tustin");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("method must be zoh"), std::string::npos) << r.out;
+  r = run("bode --method fancy --sample-rate-hz 1000");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("method = \"fancy\""), std::string::npos) << r.out;
+}
