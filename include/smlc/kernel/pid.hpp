@@ -5,6 +5,7 @@
 /// SlidingSurface, so the SMLC with learning and switching off agrees with it to the bit.
 /// Real-time: step() is noexcept, allocation-free, O(1).
 #include <cmath>
+#include <span>
 
 #include "smlc/kernel/sliding_surface.hpp"
 #include "smlc/kernel/smlc.hpp"
@@ -29,39 +30,55 @@ class PidController {
     if (bad(c.u_limit_a)) return InitStatus::kBadOption;
     cfg_ = c;
     surface_ = SlidingSurface<Scalar>{};
-    surface_.lambda = Scalar(c.Lambda);
-    surface_.gamma = Scalar(c.Gamma);
-    surface_.fs = Scalar(1.0 / sample_time_s);
-    surface_.dt = Scalar(sample_time_s);
-    k_ = Scalar(c.K);
-    limit_ = Scalar(c.u_limit_a);
     has_limit_ = c.u_limit_a > 0;
+    for (int lane = 0; lane < lanes::width_v<Scalar>; ++lane) set_gains(lane, c, sample_time_s);
     u_hold_ = Scalar(0);
     s_hold_ = Scalar(0);
     return InitStatus::kOk;
   }
 
+  /// Sets up a SIMD-lane controller (Scalar = Lanes<double, W>, smlc/kernel/simd_lanes.hpp):
+  /// lane l runs configs[l]. Returns kBadOption (nothing changed) when configs.size() != W or
+  /// when the lanes differ in whether a limit is set; otherwise as init(). Lane l then gives
+  /// the same bits as a scalar controller initialised with configs[l]. Real-time: no.
+  InitStatus init_lanes(std::span<const PidConfig> configs, double sample_time_s) noexcept {
+    if (configs.size() != static_cast<std::size_t>(lanes::width_v<Scalar>)) {
+      return InitStatus::kBadOption;
+    }
+    for (const PidConfig& c : configs) {
+      PidController<double> probe;
+      const InitStatus st = probe.init(c, sample_time_s);
+      if (st != InitStatus::kOk) return st;
+      if ((c.u_limit_a > 0) != (configs[0].u_limit_a > 0)) return InitStatus::kBadOption;
+    }
+    (void)init(configs[0], sample_time_s);
+    for (int lane = 0; lane < lanes::width_v<Scalar>; ++lane) {
+      set_gains(lane, configs[static_cast<std::size_t>(lane)], sample_time_s);
+    }
+    return InitStatus::kOk;
+  }
+
+  /// One sample. With SIMD lanes, a lane with a non-finite input holds its output while the
+  /// others run the law, selected per lane (same bits as scalar). Real-time: yes.
   [[nodiscard]] StepResult<Scalar> step(Scalar error_um) noexcept {
-    if (!lanes::is_finite(error_um)) {
+    const Mask finite = lanes::is_finite(error_um);
+    if (lanes::none(finite)) {
       surface_.restart_derivative = true;
-      return {u_hold_, s_hold_, Scalar(0), StepStatus::kNonFiniteInput};
+      return {u_hold_, s_hold_, Scalar(0), lanes::make_status(Mask(false), Mask(false))};
     }
     const auto cand = surface_.evaluate(error_um);
     Scalar u = control_law(Scalar(0), k_, cand.s, Scalar(0), lanes::sign(cand.s));
-    bool saturated = false;
+    Mask saturated = false;
     if (has_limit_) {
-      if (u > limit_) {
-        u = limit_;
-        saturated = true;
-      } else if (u < -limit_) {
-        u = -limit_;
-        saturated = true;
-      }
+      const Mask over = u > limit_;
+      const Mask under = u < -limit_;
+      u = lanes::select(over, limit_, lanes::select(under, -limit_, u));
+      saturated = over | under;
     }
-    surface_.commit(error_um, cand, saturated);
-    u_hold_ = u;
-    s_hold_ = cand.s;
-    return {u, cand.s, Scalar(0), saturated ? StepStatus::kSaturated : StepStatus::kOk};
+    surface_.commit(error_um, cand, saturated, finite);
+    u_hold_ = lanes::select(finite, u, u_hold_);
+    s_hold_ = lanes::select(finite, cand.s, s_hold_);
+    return {u_hold_, s_hold_, Scalar(0), lanes::make_status(finite, saturated)};
   }
 
   void reset() noexcept {
@@ -74,6 +91,18 @@ class PidController {
   [[nodiscard]] SlidingSurface<Scalar>& surface() noexcept { return surface_; }
 
  private:
+  using Mask = lanes::mask_t<Scalar>;
+
+  // Lane `lane` of every gain from c (the same expressions for every Scalar).
+  void set_gains(int lane, const PidConfig& c, double sample_time_s) noexcept {
+    lanes::set_lane(surface_.lambda, lane, c.Lambda);
+    lanes::set_lane(surface_.gamma, lane, c.Gamma);
+    lanes::set_lane(surface_.fs, lane, 1.0 / sample_time_s);
+    lanes::set_lane(surface_.dt, lane, sample_time_s);
+    lanes::set_lane(k_, lane, c.K);
+    lanes::set_lane(limit_, lane, c.u_limit_a);
+  }
+
   PidConfig cfg_{};
   SlidingSurface<Scalar> surface_{};
   Scalar k_{}, limit_{};

@@ -1,10 +1,12 @@
 #pragma once
 /// The sliding variable of Eq. (8), s = de/dt + Lambda e + Gamma integral(e), in discrete time
 /// with the pinned conventions of DESIGN.md section 2:
-///   de[k] = (e[k] - e[k-1]) * fs with e[-1] = 0; I[k] = I[k-1] + dt e[k]; s = de + Lambda e + Gamma I.
+///   de[k] = (e[k] - e[k-1]) * fs with e[-1] = 0; I[k] = I[k-1] + dt e[k]; s = de + Lambda e +
+///   Gamma I.
 /// Shared, bit for bit, by the SMLC and the equivalent PD/PID.
 /// Real-time: yes (noexcept, allocation-free, O(1)).
 #include "smlc/kernel/lanes.hpp"
+#include "smlc/kernel/simd_lanes.hpp"
 
 namespace smlc {
 
@@ -23,13 +25,14 @@ constexpr Scalar switching(Scalar s, Scalar inv_phi, bool boundary_layer) noexce
 
 template <typename Scalar>
 struct SlidingSurface {
-  Scalar lambda{};        // Lambda in Eq. (8), 1/s
-  Scalar gamma{};         // Gamma in Eq. (8), 1/s^2
-  Scalar fs{};            // 1/dt, Hz (a multiplication instead of a division by dt)
-  Scalar dt{};            // dt, s
-  Scalar e_prev{};        // e[k-1], um
-  Scalar integral{};      // I[k-1], um*s
-  bool restart_derivative = false;  // after a non-finite sample: de restarts from the next good one
+  Scalar lambda{};    // Lambda in Eq. (8), 1/s
+  Scalar gamma{};     // Gamma in Eq. (8), 1/s^2
+  Scalar fs{};        // 1/dt, Hz (a multiplication instead of a division by dt)
+  Scalar dt{};        // dt, s
+  Scalar e_prev{};    // e[k-1], um
+  Scalar integral{};  // I[k-1], um*s
+  // after a non-finite sample: de restarts from the next good one (bool; per lane for Lanes)
+  lanes::mask_t<Scalar> restart_derivative = false;
 
   /// Candidate values for this sample; commit() makes them the state.
   struct Candidate {
@@ -38,7 +41,7 @@ struct SlidingSurface {
   };
 
   [[nodiscard]] constexpr Candidate evaluate(Scalar e) const noexcept {
-    const Scalar de = restart_derivative ? Scalar(0) : (e - e_prev) * fs;
+    const Scalar de = lanes::select(restart_derivative, Scalar(0), (e - e_prev) * fs);
     const Scalar i_new = integral + dt * e;
     return {de + lambda * e + gamma * i_new, i_new};
   }
@@ -46,6 +49,14 @@ struct SlidingSurface {
     e_prev = e;
     if (!freeze_integral) integral = c.integral;
     restart_derivative = false;
+  }
+  /// commit() for the lanes where `take` is set; the other lanes had a non-finite sample: their
+  /// state is frozen and their derivative restarts (with take true, this is commit()).
+  constexpr void commit(Scalar e, const Candidate& c, lanes::mask_t<Scalar> freeze_integral,
+                        lanes::mask_t<Scalar> take) noexcept {
+    e_prev = lanes::select(take, e, e_prev);
+    integral = lanes::select(take & !freeze_integral, c.integral, integral);
+    restart_derivative = !take;
   }
   constexpr void reset() noexcept {
     e_prev = Scalar(0);

@@ -30,6 +30,7 @@
 #include "smlc/kernel/basis.hpp"
 #include "smlc/kernel/lanes.hpp"
 #include "smlc/kernel/phase_clock.hpp"
+#include "smlc/kernel/simd_lanes.hpp"
 #include "smlc/kernel/sliding_surface.hpp"
 #include "smlc/kernel/status.hpp"
 
@@ -80,10 +81,10 @@ inline InitStatus check_config(const SmlcConfig& c, double sample_time_s) noexce
 /// Output of one SMLC sample (single degree of freedom).
 template <typename Scalar>
 struct StepResult {
-  Scalar u;           ///< control current, A
-  Scalar s;           ///< sliding variable, um/s (held value on a non-finite input)
-  Scalar w;           ///< learned feedforward w~, A
-  StepStatus status;  ///< kOk, kNonFiniteInput or kSaturated
+  Scalar u;                        ///< control current, A
+  Scalar s;                        ///< sliding variable, um/s (held value on a non-finite input)
+  Scalar w;                        ///< learned feedforward w~, A
+  lanes::status_t<Scalar> status;  ///< kOk, kNonFiniteInput or kSaturated (per lane for Lanes)
 };
 
 template <typename Scalar = double, int Dof = 1>
@@ -111,87 +112,105 @@ class SlidingModeLearningController {
         config.kernel_normalization == KernelNormalization::kPeakOne ? 0.5 * config.sp_s : 1.0;
     coeff_.assign(static_cast<std::size_t>(n_) * Dof, Scalar(0));
     build_table();
-    k_ = Scalar(config.K);
-    q_ = Scalar(config.Q);
-    kl_dt_ = Scalar(config.KL * sample_time_s);
-    inv_phi_ = Scalar(config.boundary_layer > 0 ? 1.0 / config.boundary_layer : 0.0);
     boundary_layer_ = config.boundary_layer > 0;
-    // Mean of z_i over a period is (sum_i z_i)/N = norm_scale/N: leak each active coefficient
-    // in proportion to z_i so that its mean decay rate is sigma.
-    leak_dt_ = Scalar(config.leakage_per_s * sample_time_s * n_ / norm_scale_);
-    limit_ = Scalar(config.u_limit_a);
     has_limit_ = config.u_limit_a > 0;
     lead_ = static_cast<std::uint64_t>(config.lead_samples);
-    for (auto& sf : surface_) {
-      sf = SlidingSurface<Scalar>{};
-      sf.lambda = Scalar(config.Lambda);
-      sf.gamma = Scalar(config.Gamma);
-      sf.fs = Scalar(1.0 / sample_time_s);
-      sf.dt = Scalar(sample_time_s);
-    }
-    learning_ = kl_dt_ != Scalar(0) || leak_dt_ != Scalar(0);
+    for (auto& sf : surface_) sf = SlidingSurface<Scalar>{};
+    for (int lane = 0; lane < lanes::width_v<Scalar>; ++lane) set_gains(lane, config);
     fb_hold_.fill(Scalar(0));
     s_hold_.fill(Scalar(0));
     return InitStatus::kOk;
   }
 
+  /// Sets up a SIMD-lane controller (Scalar = Lanes<double, W>, smlc/kernel/simd_lanes.hpp):
+  /// lane l runs configs[l]'s gains (K, Lambda, Gamma, Q, KL, boundary layer phi, leakage,
+  /// limit) on the shared basis, phase clock and z table of configs[0]. Returns kBadOption
+  /// (nothing changed) when configs.size() != W, or when a lane differs from configs[0] in
+  /// N, period_s, sp_s, kernel_normalization, lead_samples, allow_undersampled_basis,
+  /// max_table_entries, or in whether a boundary layer or a limit is set; otherwise as init().
+  /// Lane l then gives the same bits as a scalar controller initialised with configs[l].
+  /// Real-time: no.
+  InitStatus init_lanes(std::span<const SmlcConfig> configs, double sample_time_s) noexcept {
+    if (configs.size() != static_cast<std::size_t>(lanes::width_v<Scalar>)) {
+      return InitStatus::kBadOption;
+    }
+    const SmlcConfig& c0 = configs[0];
+    for (const SmlcConfig& c : configs) {
+      const InitStatus st = check_config(c, sample_time_s);
+      if (st != InitStatus::kOk) return st;
+      if (c.N != c0.N || c.period_s != c0.period_s || c.sp_s != c0.sp_s ||
+          c.kernel_normalization != c0.kernel_normalization || c.lead_samples != c0.lead_samples ||
+          c.allow_undersampled_basis != c0.allow_undersampled_basis ||
+          c.max_table_entries != c0.max_table_entries ||
+          (c.boundary_layer > 0) != (c0.boundary_layer > 0) ||
+          (c.u_limit_a > 0) != (c0.u_limit_a > 0)) {
+        return InitStatus::kBadOption;
+      }
+    }
+    const InitStatus st = init(c0, sample_time_s);
+    if (st != InitStatus::kOk) return st;
+    for (int lane = 0; lane < lanes::width_v<Scalar>; ++lane) {
+      set_gains(lane, configs[static_cast<std::size_t>(lane)]);
+    }
+    return InitStatus::kOk;
+  }
+
   /// One sample for n degrees of freedom: e in um, u out in A. Real-time: yes.
-  StepStatus step(const Vec& error_um, Vec& u_out, Vec* s_out = nullptr,
-                  Vec* w_out = nullptr) noexcept {
-    bool finite = true;
-    for (int d = 0; d < Dof; ++d) finite = finite && lanes::is_finite(error_um[d]);
+  /// With SIMD lanes every lane is a sample of its own run: a lane with a non-finite input takes
+  /// the safe path below while the others run the law, selected per lane (same bits as scalar).
+  lanes::status_t<Scalar> step(const Vec& error_um, Vec& u_out, Vec* s_out = nullptr,
+                               Vec* w_out = nullptr) noexcept {
+    Mask finite = lanes::is_finite(error_um[0]);
+    for (int d = 1; d < Dof; ++d) finite = finite & lanes::is_finite(error_um[d]);
     Window now = window(false);
     Vec w;
     feedforward(now, w);
-    if (!finite) {
+    if (lanes::none(finite)) {
       // Safe output: learned feedforward at the current phase, feedback held; state frozen
       // (DESIGN.md section 4). The actuator limit still applies to the safe output.
       for (int d = 0; d < Dof; ++d) {
-        Scalar u = w[d] + fb_hold_[d];
-        if (has_limit_) u = u > limit_ ? limit_ : (u < -limit_ ? -limit_ : u);
-        u_out[d] = u;
+        u_out[d] = safe_output(w[d], d);
         surface_[d].restart_derivative = true;
         if (s_out) (*s_out)[d] = s_hold_[d];
         if (w_out) (*w_out)[d] = w[d];
       }
       clock_.advance();
-      return StepStatus::kNonFiniteInput;
+      return lanes::make_status(Mask(false), Mask(false));
     }
     Vec s;
     std::array<typename SlidingSurface<Scalar>::Candidate, Dof> cand;
-    bool saturated = false;
+    Mask saturated = false;
     for (int d = 0; d < Dof; ++d) {
       cand[d] = surface_[d].evaluate(error_um[d]);
       s[d] = cand[d].s;
       Scalar u = control_law(w[d], k_, s[d], q_, switching(s[d], inv_phi_, boundary_layer_));
       if (has_limit_) {
-        if (u > limit_) {
-          u = limit_;
-          saturated = true;
-        } else if (u < -limit_) {
-          u = -limit_;
-          saturated = true;
-        }
+        const Mask over = u > limit_;
+        const Mask under = u < -limit_;
+        u = lanes::select(over, limit_, lanes::select(under, -limit_, u));
+        saturated = saturated | over | under;
       }
-      u_out[d] = u;
-      fb_hold_[d] = u - w[d];
-      s_hold_[d] = s[d];
-      if (s_out) (*s_out)[d] = s[d];
+      // Lanes with a non-finite input (none for a scalar here) keep the safe path's values.
+      u_out[d] = lanes::select(finite, u, safe_output(w[d], d));
+      fb_hold_[d] = lanes::select(finite, u - w[d], fb_hold_[d]);
+      s_hold_[d] = lanes::select(finite, s[d], s_hold_[d]);
+      if (s_out) (*s_out)[d] = s_hold_[d];
       if (w_out) (*w_out)[d] = w[d];
     }
     // With K_L = 0 and no leakage nothing is learned: skipping the update keeps the
     // coefficients exactly zero even when s overflows (0 * inf would be NaN), so the SMLC
     // stays bit-identical to the PD (DESIGN.md section 2).
-    if (!saturated && learning_) adapt(lead_ == 0 ? now : window(true), s);
-    for (int d = 0; d < Dof; ++d) surface_[d].commit(error_um[d], cand[d], saturated);
+    const Mask learn = finite & !saturated & learning_;
+    if (lanes::any(learn)) adapt(lead_ == 0 ? now : window(true), s, learn);
+    for (int d = 0; d < Dof; ++d) surface_[d].commit(error_um[d], cand[d], saturated, finite);
     clock_.advance();
-    return saturated ? StepStatus::kSaturated : StepStatus::kOk;
+    return lanes::make_status(finite, saturated);
   }
 
   /// One sample, single degree of freedom. Real-time: yes.
   [[nodiscard]] StepResult<Scalar> step(Scalar error_um) noexcept requires(Dof == 1) {
     Vec e{error_um}, u, s, w;
-    const StepStatus st = step(e, u, &s, &w);
+    const lanes::status_t<Scalar> st = step(e, u, &s, &w);
     return {u[0], s[0], w[0], st};
   }
 
@@ -217,7 +236,9 @@ class SlidingModeLearningController {
     if (!clock_.change_period(dt_, period_s)) return false;
     cfg_.sp_s = sp_over_h_ * period_s / n_;
     cfg_.period_s = period_s;
-    leak_dt_ = Scalar(cfg_.leakage_per_s * dt_ * n_ / norm_scale_);
+    if constexpr (lanes::is_scalar_v<Scalar>) {
+      leak_dt_ = Scalar(cfg_.leakage_per_s * dt_ * n_ / norm_scale_);
+    }
     use_table_ = false;
     return true;
   }
@@ -261,11 +282,41 @@ class SlidingModeLearningController {
   [[nodiscard]] double phase_fraction() const noexcept { return clock_.fraction(); }
 
  private:
+  using Mask = lanes::mask_t<Scalar>;
+  using Value = lanes::value_t<Scalar>;  // table element: shared by all lanes
+
+  // Lane `lane` of every gain from c (the same expressions for every Scalar).
+  void set_gains(int lane, const SmlcConfig& c) noexcept {
+    lanes::set_lane(k_, lane, c.K);
+    lanes::set_lane(q_, lane, c.Q);
+    lanes::set_lane(kl_dt_, lane, c.KL * dt_);
+    lanes::set_lane(inv_phi_, lane, c.boundary_layer > 0 ? 1.0 / c.boundary_layer : 0.0);
+    // Mean of z_i over a period is (sum_i z_i)/N = norm_scale/N: leak each active coefficient
+    // in proportion to z_i so that its mean decay rate is sigma.
+    lanes::set_lane(leak_dt_, lane, c.leakage_per_s * dt_ * n_ / norm_scale_);
+    lanes::set_lane(limit_, lane, c.u_limit_a);
+    for (auto& sf : surface_) {
+      lanes::set_lane(sf.lambda, lane, c.Lambda);
+      lanes::set_lane(sf.gamma, lane, c.Gamma);
+      lanes::set_lane(sf.fs, lane, 1.0 / dt_);
+      lanes::set_lane(sf.dt, lane, dt_);
+    }
+    learning_ = (kl_dt_ != Scalar(0)) | (leak_dt_ != Scalar(0));
+    leaky_ = lanes::any(leak_dt_ != Scalar(0));
+  }
+
+  // The output on a non-finite input: learned feedforward plus the held feedback, limited.
+  [[nodiscard]] Scalar safe_output(Scalar w, int d) const noexcept {
+    Scalar u = w + fb_hold_[d];
+    if (has_limit_) u = lanes::select(u > limit_, limit_, lanes::select(u < -limit_, -limit_, u));
+    return u;
+  }
+
   struct Window {
-    int i0;           // wrapped index of the first active shape function
-    const Scalar* z;  // table row (when table mode) or nullptr
-    double x;         // position in units of h (closed form)
-    long j0;          // unwrapped first index (closed form)
+    int i0;          // wrapped index of the first active shape function
+    const Value* z;  // table row (when table mode) or nullptr
+    double x;        // position in units of h (closed form)
+    long j0;         // unwrapped first index (closed form)
   };
 
   [[nodiscard]] int wrap(long j) const noexcept {
@@ -301,14 +352,16 @@ class SlidingModeLearningController {
     }
   }
 
-  void adapt(const Window& win, const Vec& s) noexcept {
+  // Coefficient update of the lanes in `learn` (a scalar calls it only when learn is true).
+  void adapt(const Window& win, const Vec& s, Mask learn) noexcept {
+    const Mask leak = learn & (leak_dt_ != Scalar(0));
     int i = win.i0;
     for (int a = 0; a < active_; ++a) {
       const Scalar z = z_of(win, a);
       Scalar* c = &coeff_[static_cast<std::size_t>(i) * Dof];
       for (int d = 0; d < Dof; ++d) {
-        c[d] = c[d] - kl_dt_ * z * s[d];
-        if (leak_dt_ != Scalar(0)) c[d] = c[d] - leak_dt_ * z * c[d];
+        c[d] = lanes::select(learn, c[d] - kl_dt_ * z * s[d], c[d]);
+        if (leaky_) c[d] = lanes::select(leak, c[d] - leak_dt_ * z * c[d], c[d]);
       }
       i = (i + 1 == n_) ? 0 : i + 1;
     }
@@ -332,7 +385,7 @@ class SlidingModeLearningController {
       row_first_[probe.residue()] = wrap(j0);
       for (int a = 0; a < active_; ++a) {
         table_[probe.residue() * static_cast<std::size_t>(active_) + a] =
-            Scalar(basis::z_at(x, j0 + a, sp_over_h_, norm_scale_));
+            Value(basis::z_at(x, j0 + a, sp_over_h_, norm_scale_));
       }
       probe.advance();
     }
@@ -347,13 +400,14 @@ class SlidingModeLearningController {
   int active_ = 2;
   double norm_scale_ = 1.0;
   std::vector<Scalar> coeff_;   // c_i, N x Dof, A
-  std::vector<Scalar> table_;   // z per sample phase (rational clock), P x active
+  std::vector<Value> table_;    // z per sample phase (rational clock), P x active
   std::vector<int> row_first_;  // first active index per sample phase
   bool use_table_ = false;
   Scalar k_{}, q_{}, kl_dt_{}, inv_phi_{}, leak_dt_{}, limit_{};
   bool boundary_layer_ = false;
   bool has_limit_ = false;
-  bool learning_ = false;  // K_L > 0 or leakage > 0
+  Mask learning_ = false;  // K_L > 0 or leakage > 0 (per lane)
+  bool leaky_ = false;     // leakage > 0 (in any lane)
   std::uint64_t lead_ = 0;
   std::array<SlidingSurface<Scalar>, Dof> surface_{};
   Vec fb_hold_{};

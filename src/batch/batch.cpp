@@ -1,0 +1,424 @@
+#include "smlc/batch/batch.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <memory>
+#include <span>
+#include <stdexcept>
+#include <thread>
+#include <type_traits>
+
+#include "smlc/control/validate.hpp"
+#include "smlc/kernel/lti_stepper.hpp"
+#include "smlc/kernel/pid.hpp"
+#include "smlc/kernel/simd_lanes.hpp"
+#include "smlc/kernel/smlc.hpp"
+
+namespace smlc::batch {
+namespace {
+
+constexpr int W = kLanes;
+using L = Lanes<double, W>;
+using LStatus = std::array<StepStatus, W>;
+using Plant = DiscreteLtiStepper<L, 16, 1, 1>;  // the stepper of sim::LtiPlant<16>, per lane
+using Pid = PidController<L>;
+using Smlc = SlidingModeLearningController<L, 1>;
+constexpr std::int64_t kBlock = 1024;
+constexpr double kNoBound = std::numeric_limits<double>::max();
+
+// W Eigen matrices seen as one matrix of lanes (for DiscreteLtiStepper<L>::init).
+struct LanePack {
+  std::array<const Matrix*, W> m{};
+  [[nodiscard]] Eigen::Index rows() const { return m[0]->rows(); }
+  [[nodiscard]] Eigen::Index cols() const { return m[0]->cols(); }
+  [[nodiscard]] L operator()(Eigen::Index i, Eigen::Index j) const {
+    L x;
+    for (int l = 0; l < W; ++l) x.set(l, (*m[static_cast<std::size_t>(l)])(i, j));
+    return x;
+  }
+};
+
+// The sensor of sim::ClosedLoop::measure, per lane.
+struct Sensor {
+  double resolution_um = 0.0;
+  double inv_resolution = 0.0;
+  int delay = 0;
+  int ring_pos = 0;
+  std::array<L, sim::kMaxSensorDelaySamples + 1> ring{};
+
+  L measure(L q_plus_noise) noexcept {
+    L y = q_plus_noise;
+    if (resolution_um > 0) {
+      const L t = y * L(inv_resolution) + L(0.5);
+      L f;
+      for (int l = 0; l < W; ++l) f.set(l, std::floor(t[l]));
+      y = L(resolution_um) * f;
+    }
+    if (delay == 0) return y;
+    ring[static_cast<std::size_t>(ring_pos)] = y;
+    int out = ring_pos - delay;
+    if (out < 0) out += sim::kMaxSensorDelaySamples + 1;
+    ring_pos = ring_pos == sim::kMaxSensorDelaySamples ? 0 : ring_pos + 1;
+    return ring[static_cast<std::size_t>(out)];
+  }
+};
+
+template <class Ctrl>
+struct Group {
+  Plant plant{};
+  Ctrl ctrl{};
+  Sensor sensor{};
+  double limit_a = 0.0;
+  int substeps = 1;
+};
+
+struct BlockIo {
+  const L* d = nullptr;  // input disturbance
+  const L* m = nullptr;  // measurement signal
+  const L* r = nullptr;  // reference
+  L* e = nullptr;        // true error
+  L* u = nullptr;        // command after the actuator limit
+  LStatus* st = nullptr;
+};
+
+// sim::ClosedLoop::tick, operation for operation, on W lanes.
+template <class Ctrl>
+inline void advance(Group<Ctrl>& g, std::int64_t n, const BlockIo& io) noexcept {
+  const L hi(g.limit_a);
+  const L lo(-g.limit_a);
+  const bool limited = g.limit_a > 0;
+  for (std::int64_t i = 0; i < n; ++i) {
+    const L q = g.plant.output_state_only(0);
+    const L y = g.sensor.measure(q + io.m[i]);
+    const StepResult<L> r = g.ctrl.step(y - io.r[i]);
+    L u = r.u;
+    if (limited) u = lanes::select(u < lo, lo, lanes::select(hi < u, hi, u));  // std::clamp
+    const L applied = u + io.d[i];
+    for (int s = 0; s < g.substeps; ++s) g.plant.step(applied);
+    io.e[i] = q - io.r[i];
+    io.u[i] = u;
+    io.st[i] = r.status;
+  }
+}
+
+// The batched loop, compiled three times; the loader picks the best for the machine (ifunc).
+#define SMLC_BATCH_CLONES __attribute__((target_clones("avx512f", "avx2", "default"), flatten))
+SMLC_BATCH_CLONES void advance_pid(Group<Pid>& g, std::int64_t n, const BlockIo& io) noexcept {
+  advance(g, n, io);
+}
+SMLC_BATCH_CLONES void advance_smlc(Group<Smlc>& g, std::int64_t n, const BlockIo& io) noexcept {
+  advance(g, n, io);
+}
+#undef SMLC_BATCH_CLONES
+
+void advance_block(Group<Pid>& g, std::int64_t n, const BlockIo& io) { advance_pid(g, n, io); }
+void advance_block(Group<Smlc>& g, std::int64_t n, const BlockIo& io) { advance_smlc(g, n, io); }
+
+// Per-lane generators of one signal; a signal without noise is the same for every seed and is
+// generated once for the group.
+struct LaneSignal {
+  std::vector<SignalGenerator> gen;
+  std::vector<double> buf;
+
+  LaneSignal(const SignalSpec& spec, double fs, const std::array<std::uint64_t, W>& seeds,
+             const char* name)
+      : buf(static_cast<std::size_t>(kBlock)) {
+    const int count = spec.noises.empty() ? 1 : W;
+    for (int l = 0; l < count; ++l) {
+      gen.emplace_back(spec, fs, seeds[static_cast<std::size_t>(l)], name);
+    }
+  }
+  void fill(std::int64_t n, L* out) {
+    const auto sz = static_cast<std::size_t>(n);
+    if (gen.size() == 1) {
+      gen[0].fill(std::span<double>(buf.data(), sz));
+      for (std::size_t i = 0; i < sz; ++i) out[i] = L(buf[i]);
+      return;
+    }
+    for (int l = 0; l < W; ++l) {
+      gen[static_cast<std::size_t>(l)].fill(std::span<double>(buf.data(), sz));
+      for (std::size_t i = 0; i < sz; ++i) out[i].set(l, buf[i]);
+    }
+  }
+};
+
+// What a lane's run accumulates (sim::simulate's run_pass, for one controller).
+struct LaneAccount {
+  bool running = true;
+  std::int64_t next_record = 0;
+  double sum_u2 = 0.0;
+  double u_peak = 0.0;
+};
+
+template <class Ctrl>
+void init_controller(Ctrl& c, const BatchSpec& spec, const std::array<std::size_t, W>& idx,
+                     double dt) {
+  InitStatus st = InitStatus::kOk;
+  if constexpr (std::is_same_v<Ctrl, Pid>) {
+    std::array<PidConfig, W> cfg;
+    for (int l = 0; l < W; ++l) cfg[l] = spec.runs[idx[l]].controller.pid;
+    st = c.init_lanes(cfg, dt);
+  } else {
+    std::array<SmlcConfig, W> cfg;
+    for (int l = 0; l < W; ++l) cfg[l] = spec.runs[idx[l]].controller.smlc;
+    st = c.init_lanes(cfg, dt);
+  }
+  if (st != InitStatus::kOk) {
+    // find_batch_problems and the grouping check everything init_lanes() checks.
+    throw std::logic_error(std::string("smlc: batch controller init refused a validated group: ") +
+                           to_string(st));
+  }
+}
+
+// Runs one lane group: runs idx[0..real) (spare lanes repeat the last one).
+template <class Ctrl>
+void run_group(const BatchSpec& spec, const std::array<std::size_t, W>& idx, int real,
+               std::vector<RunResult>& results) {
+  const double fs = spec.sample_rate_hz;
+  const double dt = 1.0 / fs;
+  auto group = std::make_unique<Group<Ctrl>>();
+  Group<Ctrl>& g = *group;
+  LanePack a, b, c, d;
+  for (int l = 0; l < W; ++l) {
+    const StateSpace& p = spec.runs[idx[static_cast<std::size_t>(l)]].plant;
+    a.m[l] = &p.A();
+    b.m[l] = &p.B();
+    c.m[l] = &p.C();
+    d.m[l] = &p.D();
+  }
+  if (!g.plant.init(a, b, c, d)) throw std::logic_error("smlc: batch plant init failed");
+  init_controller(g.ctrl, spec, idx, dt);
+  g.sensor.resolution_um = spec.sensor.resolution_um;
+  g.sensor.inv_resolution = spec.sensor.resolution_um > 0 ? 1.0 / spec.sensor.resolution_um : 0.0;
+  g.sensor.delay = spec.sensor.delay_samples;
+  g.limit_a = spec.actuator.limit_a;
+  g.substeps = spec.substeps;
+
+  std::array<std::uint64_t, W> seeds{};
+  for (int l = 0; l < W; ++l) seeds[l] = spec.runs[idx[l]].seed;
+  LaneSignal gin(spec.input_disturbance, fs, seeds, "input_disturbance");
+  LaneSignal gmeas(spec.measurement, fs, seeds, "measurement");
+  LaneSignal gref(spec.reference, fs, seeds, "reference");
+
+  const auto nb = static_cast<std::size_t>(kBlock);
+  std::vector<L> bd(nb), bm(nb), br(nb), be(nb), bu(nb);
+  std::vector<LStatus> bst(nb);
+  const BlockIo io{bd.data(), bm.data(), br.data(), be.data(), bu.data(), bst.data()};
+  const double bound = spec.bound_um > 0 ? spec.bound_um : kNoBound;
+  constexpr double kMax = std::numeric_limits<double>::max();
+  std::array<LaneAccount, W> acc{};
+  for (std::int64_t k0 = 0; k0 < spec.ticks; k0 += kBlock) {
+    const std::int64_t n = std::min(kBlock, spec.ticks - k0);
+    gin.fill(n, bd.data());
+    gmeas.fill(n, bm.data());
+    gref.fill(n, br.data());
+    advance_block(g, n, io);
+    bool any_running = false;
+    for (int l = 0; l < real; ++l) {
+      LaneAccount& ac = acc[static_cast<std::size_t>(l)];
+      if (!ac.running) continue;
+      RunResult& res = results[idx[static_cast<std::size_t>(l)]];
+      std::int64_t done = n;
+      for (std::int64_t i = 0; i < n; ++i) {
+        const double e = be[static_cast<std::size_t>(i)][l];
+        const double u = bu[static_cast<std::size_t>(i)][l];
+        // sim::ClosedLoop::check
+        const double ae = std::abs(e);
+        if (!(ae <= bound && std::abs(u) <= kMax)) {
+          ac.running = false;
+          res.status = sim::RunStatus::kDiverged;
+          res.diverged_at_s = static_cast<double>(k0 + i) * dt;
+          res.diverged_cause = (ae <= kMax && std::abs(u) <= kMax)
+                                   ? sim::DivergenceCause::kBound
+                                   : sim::DivergenceCause::kNonFinite;
+          done = i;
+          break;
+        }
+        const StepStatus st = bst[static_cast<std::size_t>(i)][static_cast<std::size_t>(l)];
+        res.nonfinite_measurements += st == StepStatus::kNonFiniteInput;
+        res.saturated_ticks += st == StepStatus::kSaturated;
+        ac.sum_u2 += u * u;
+        ac.u_peak = std::max(ac.u_peak, std::abs(u));
+      }
+      for (; ac.next_record < k0 + done; ac.next_record += spec.decimation) {
+        const auto i = static_cast<std::size_t>(ac.next_record - k0);
+        if (spec.record_e) res.e_um.push_back(be[i][l]);
+        if (spec.record_u) res.u_a.push_back(bu[i][l]);
+      }
+      res.ticks_completed = k0 + done;
+      any_running = any_running || ac.running;
+    }
+    if (!any_running) break;
+  }
+  for (int l = 0; l < real; ++l) {
+    RunResult& res = results[idx[static_cast<std::size_t>(l)]];
+    const LaneAccount& ac = acc[static_cast<std::size_t>(l)];
+    const auto n = static_cast<double>(std::max<std::int64_t>(res.ticks_completed, 1));
+    res.u_rms_a = std::sqrt(ac.sum_u2 / n);
+    res.u_peak_a = ac.u_peak;
+  }
+}
+
+// Runs that may share a lane group: same controller kind and structure, same plant size.
+bool same_group(const RunSpec& a, const RunSpec& b) {
+  if (a.controller.kind != b.controller.kind) return false;
+  if (a.plant.nstates() != b.plant.nstates()) return false;
+  if (a.controller.kind == sim::ControllerKind::kPid) {
+    return (a.controller.pid.u_limit_a > 0) == (b.controller.pid.u_limit_a > 0);
+  }
+  const SmlcConfig& x = a.controller.smlc;
+  const SmlcConfig& y = b.controller.smlc;
+  return x.N == y.N && x.period_s == y.period_s && x.sp_s == y.sp_s &&
+         x.kernel_normalization == y.kernel_normalization && x.lead_samples == y.lead_samples &&
+         x.allow_undersampled_basis == y.allow_undersampled_basis &&
+         x.max_table_entries == y.max_table_entries &&
+         (x.boundary_layer > 0) == (y.boundary_layer > 0) && (x.u_limit_a > 0) == (y.u_limit_a > 0);
+}
+
+struct GroupPlan {
+  std::array<std::size_t, W> idx{};
+  int real = 0;
+  sim::ControllerKind kind = sim::ControllerKind::kPid;
+};
+
+std::vector<GroupPlan> plan_groups(const BatchSpec& spec) {
+  std::vector<std::vector<std::size_t>> classes;
+  for (std::size_t i = 0; i < spec.runs.size(); ++i) {
+    auto it = std::find_if(classes.begin(), classes.end(), [&](const auto& cls) {
+      return same_group(spec.runs[cls.front()], spec.runs[i]);
+    });
+    if (it == classes.end()) {
+      classes.push_back({i});
+    } else {
+      it->push_back(i);
+    }
+  }
+  std::vector<GroupPlan> plans;
+  for (const auto& cls : classes) {
+    for (std::size_t first = 0; first < cls.size(); first += W) {
+      GroupPlan p;
+      p.kind = spec.runs[cls[first]].controller.kind;
+      p.real = static_cast<int>(std::min<std::size_t>(W, cls.size() - first));
+      for (int l = 0; l < W; ++l) {
+        p.idx[static_cast<std::size_t>(l)] = cls[first + std::min<std::size_t>(l, p.real - 1)];
+      }
+      plans.push_back(p);
+    }
+  }
+  return plans;
+}
+
+}  // namespace
+
+const char* batch_isa() noexcept {
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f")) return "avx512f";
+  if (__builtin_cpu_supports("avx2")) return "avx2";
+  return "x86-64";
+}
+
+sim::SimulationSpec as_simulation(const BatchSpec& spec, std::size_t run) {
+  const RunSpec& r = spec.runs.at(run);
+  sim::SimulationSpec s;
+  s.plant.discrete = r.plant;
+  s.plant.substeps = spec.substeps;
+  s.sample_rate_hz = spec.sample_rate_hz;
+  s.ticks = spec.ticks;
+  s.input_disturbance = spec.input_disturbance;
+  s.measurement = spec.measurement;
+  s.reference = spec.reference;
+  s.sensor = spec.sensor;
+  s.actuator = spec.actuator;
+  s.controllers = {r.controller};
+  if (s.controllers[0].name.empty()) s.controllers[0].name = "run";
+  s.record.e = spec.record_e;
+  s.record.u = spec.record_u;
+  s.record.decimation = spec.decimation;
+  s.divergence.bound_um = spec.bound_um;
+  s.seed = r.seed;
+  return s;
+}
+
+std::vector<std::string> find_batch_problems(const BatchSpec& spec) {
+  std::vector<std::string> out;
+  if (spec.runs.empty()) out.push_back("runs: at least one run is needed");
+  if (spec.threads < 0) {
+    out.push_back("threads = " + std::to_string(spec.threads) +
+                  ": must be >= 0 (0 = one per hardware thread)");
+  }
+  // Each run is checked as the simulation it stands for; what all runs share (rate, length,
+  // signals, sensor, actuator, recording, bound) is reported once, from run 0.
+  for (std::size_t i = 0; i < spec.runs.size(); ++i) {
+    sim::SimulationSpec s = as_simulation(spec, i);
+    for (const std::string& m : sim::find_simulation_problems(s)) {
+      const bool own = m.rfind("plant", 0) == 0 || m.rfind("controllers", 0) == 0;
+      if (own) {
+        out.push_back("runs[" + std::to_string(i) + "]: " + m);
+      } else if (i == 0) {
+        out.push_back(m);
+      }
+    }
+  }
+  return out;
+}
+
+BatchResult run_batch(const BatchSpec& spec) {
+  const auto problems = find_batch_problems(spec);
+  if (!problems.empty()) {
+    std::string msg = "invalid batch:";
+    for (const auto& p : problems) msg += "\n  " + p;
+    throw std::invalid_argument(msg);
+  }
+  BatchResult out;
+  out.sample_time_s = 1.0 / spec.sample_rate_hz;
+  out.ticks = spec.ticks;
+  out.decimation = spec.decimation;
+  out.runs.resize(spec.runs.size());
+  const std::int64_t recorded = (spec.ticks + spec.decimation - 1) / spec.decimation;
+  for (RunResult& r : out.runs) {
+    if (spec.record_e) r.e_um.reserve(static_cast<std::size_t>(recorded));
+    if (spec.record_u) r.u_a.reserve(static_cast<std::size_t>(recorded));
+  }
+  const std::vector<GroupPlan> plans = plan_groups(spec);
+  out.groups = static_cast<int>(plans.size());
+  int threads =
+      spec.threads == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : spec.threads;
+  threads = std::clamp(threads, 1, std::max(1, out.groups));
+  // Each group writes only its own runs' results: no sharing between the workers.
+  auto work = [&](int t) {
+    for (std::size_t gi = static_cast<std::size_t>(t); gi < plans.size();
+         gi += static_cast<std::size_t>(threads)) {
+      const GroupPlan& p = plans[gi];
+      if (p.kind == sim::ControllerKind::kPid) {
+        run_group<Pid>(spec, p.idx, p.real, out.runs);
+      } else {
+        run_group<Smlc>(spec, p.idx, p.real, out.runs);
+      }
+    }
+  };
+  if (threads == 1) {
+    work(0);
+  } else {
+    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(threads));
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) {
+      pool.emplace_back([&, t] {
+        try {
+          work(t);
+        } catch (...) {
+          errors[static_cast<std::size_t>(t)] = std::current_exception();
+        }
+      });
+    }
+    for (auto& th : pool) th.join();
+    for (auto& e : errors) {
+      if (e) std::rethrow_exception(e);
+    }
+  }
+  return out;
+}
+
+}  // namespace smlc::batch

@@ -1,0 +1,229 @@
+// The batched engine (smlc/batch/batch.hpp) against the one-at-a-time simulator: every run of
+// a batch gives the same bits as sim::simulate() of that run alone, sample for sample.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "smlc/batch/batch.hpp"
+#include "smlc/plant/vcm.hpp"
+#include "smlc/sim/simulation.hpp"
+
+namespace {
+
+using smlc::batch::BatchSpec;
+using smlc::batch::RunSpec;
+using smlc::sim::ControllerKind;
+using smlc::sim::ControllerSpec;
+
+constexpr double kFs = 100e3;
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+// Index of the first sample whose bits differ, or -1 (sizes must match).
+long first_difference(const std::vector<double>& a, const std::vector<double>& b) {
+  if (a.size() != b.size()) return 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (!same_bits(a[i], b[i])) return static_cast<long>(i);
+  }
+  return -1;
+}
+
+ControllerSpec smlc_controller(double k_scale, double kl, double leakage = 0.0) {
+  ControllerSpec c;
+  c.name = "smlc";
+  c.kind = ControllerKind::kSmlc;
+  c.smlc.K = 2.3e-5 * k_scale;
+  c.smlc.Lambda = 2500.0;
+  c.smlc.KL = kl;
+  c.smlc.N = 25;
+  c.smlc.period_s = 1.0 / 60.0;
+  c.smlc.sp_s = 1.5 * c.smlc.period_s / c.smlc.N;
+  c.smlc.leakage_per_s = leakage;
+  return c;
+}
+
+ControllerSpec pd_controller(double k_scale, double limit_a) {
+  ControllerSpec c;
+  c.name = "pd";
+  c.kind = ControllerKind::kPid;
+  c.pid.K = 2.3e-5 * k_scale;
+  c.pid.Lambda = 2500.0;
+  c.pid.u_limit_a = limit_a;
+  return c;
+}
+
+// The paper's VCM with its gain and first resonance scaled (plant variations, issue 7's style).
+smlc::StateSpace vcm(double gain_scale, double f1_scale) {
+  smlc::VcmParameters p;
+  p.gain *= gain_scale;
+  p.f1_hz *= f1_scale;
+  return smlc::vcm_discrete(kFs, p);
+}
+
+BatchSpec base_spec(std::int64_t ticks) {
+  BatchSpec b;
+  b.sample_rate_hz = kFs;
+  b.ticks = ticks;
+  b.input_disturbance.sinusoids.push_back(smlc::eq23_disturbance(60.0, 0.01));
+  b.record_e = true;
+  b.record_u = true;
+  return b;
+}
+
+// Every run of the batch against simulate(); returns how many runs ended ok.
+int expect_same_as_simulate(const BatchSpec& b) {
+  const smlc::batch::BatchResult got = smlc::batch::run_batch(b);
+  EXPECT_EQ(got.runs.size(), b.runs.size());
+  int ok = 0;
+  for (std::size_t i = 0; i < b.runs.size(); ++i) {
+    const smlc::sim::SimulationResult want = smlc::sim::simulate(smlc::batch::as_simulation(b, i));
+    const smlc::sim::ControllerResult& w = want.controllers.at(0);
+    const smlc::batch::RunResult& g = got.runs[i];
+    EXPECT_EQ(first_difference(g.e_um, w.trace.e_um), -1)
+        << "run " << i << ": e differs (sizes " << g.e_um.size() << ", " << w.trace.e_um.size()
+        << ")";
+    EXPECT_EQ(first_difference(g.u_a, w.trace.u_a), -1) << "run " << i << ": u differs";
+    EXPECT_EQ(g.status, w.status) << "run " << i;
+    EXPECT_EQ(g.diverged_at_s, w.diverged_at_s) << "run " << i;
+    EXPECT_EQ(g.diverged_cause, w.diverged_cause) << "run " << i;
+    EXPECT_EQ(g.ticks_completed, w.ticks_completed) << "run " << i;
+    EXPECT_TRUE(same_bits(g.u_rms_a, w.u_rms_a)) << "run " << i;
+    EXPECT_TRUE(same_bits(g.u_peak_a, w.u_peak_a)) << "run " << i;
+    EXPECT_EQ(g.nonfinite_measurements, w.nonfinite_measurements) << "run " << i;
+    EXPECT_EQ(g.saturated_ticks, w.saturated_ticks) << "run " << i;
+    ok += g.status == smlc::sim::RunStatus::kOk;
+  }
+  return ok;
+}
+
+// Monte Carlo over seeds with plant and gain variations: 11 runs = one full lane group and a
+// partial one (spare lanes padded); measurement and input noise drawn per run.
+TEST(Batch, SmlcRunsMatchSimulateBitForBit) {
+  BatchSpec b = base_spec(6000);  // 3.6 periods of 60 Hz: learning is visibly at work
+  b.measurement.noises.push_back({0.01, smlc::sim::kMeasurementNoiseStream});
+  b.input_disturbance.noises.push_back({1e-4, smlc::sim::kInputNoiseStream});
+  for (int i = 0; i < 11; ++i) {
+    RunSpec r;
+    r.plant = vcm(1.0 + 0.02 * (i % 5 - 2), 1.0 + 0.03 * (i % 3 - 1));
+    r.controller = smlc_controller(1.0 + 0.05 * (i % 4), i == 4 ? 0.0 : 0.08 * (1 + 0.1 * i),
+                                   i == 6 ? 2.0 : 0.0);  // one without learning, one leaky
+    r.seed = 1000 + static_cast<std::uint64_t>(i);
+    b.runs.push_back(r);
+  }
+  const int ok = expect_same_as_simulate(b);
+  EXPECT_EQ(ok, 11) << "the loops of this test are stable: a divergence means a broken setup";
+}
+
+// PD runs with an actuator limit that binds, a quantiser and a sensor delay; plus SMLC runs
+// of two structures (N differs) in the same batch: they form separate lane groups.
+TEST(Batch, PdAndMixedStructuresMatchSimulate) {
+  BatchSpec b = base_spec(3000);
+  b.sensor.resolution_um = 0.01;
+  b.sensor.delay_samples = 2;
+  b.actuator.limit_a = 0.012;  // below Eq. (23)'s peak of 0.0175 A: saturation happens
+  b.decimation = 3;
+  for (int i = 0; i < 5; ++i) {
+    RunSpec r;
+    r.plant = vcm(1.0, 1.0);
+    r.controller = pd_controller(1.0 + 0.1 * i, 0.012);  // the kernel's own limit too
+    r.seed = static_cast<std::uint64_t>(i);
+    b.runs.push_back(r);
+  }
+  for (int i = 0; i < 3; ++i) {
+    RunSpec r;
+    r.plant = vcm(1.0, 1.0);
+    r.controller = smlc_controller(1.0, 0.05);
+    r.controller.smlc.N = i == 0 ? 20 : 25;
+    r.controller.smlc.sp_s = 0.0;  // Dirac kernel
+    b.runs.push_back(r);
+  }
+  expect_same_as_simulate(b);
+  const smlc::batch::BatchResult got = smlc::batch::run_batch(b);
+  EXPECT_EQ(got.groups, 3) << "PD, SMLC N=20 and SMLC N=25 cannot share lanes";
+  std::int64_t saturated = 0;
+  for (const auto& r : got.runs) saturated += r.saturated_ticks;
+  EXPECT_GT(saturated, 0) << "the limit must bind for the saturated path to be compared";
+}
+
+// Divergence: a bound that some runs exceed stops them at the same tick, with the same cause,
+// as simulate(). The bound is the median of the runs' peak errors without a bound, so that
+// some runs stay below it and some do not, whatever the gains make of the peaks.
+TEST(Batch, DivergenceStopsRunsAsSimulateDoes) {
+  BatchSpec b = base_spec(2000);
+  for (int i = 0; i < 9; ++i) {
+    RunSpec r;
+    r.plant = vcm(1.0, 1.0);
+    r.controller = pd_controller(0.5 + 0.2 * i, 0.0);
+    b.runs.push_back(r);
+  }
+  std::vector<double> peaks;
+  for (const auto& r : smlc::batch::run_batch(b).runs) {
+    double peak = 0;
+    for (double e : r.e_um) peak = std::max(peak, std::abs(e));
+    peaks.push_back(peak);
+  }
+  std::sort(peaks.begin(), peaks.end());
+  ASSERT_LT(peaks.front(), peaks.back()) << "the gains must give different peaks";
+  b.bound_um = peaks[4];
+  const int ok = expect_same_as_simulate(b);
+  EXPECT_GT(ok, 0);
+  EXPECT_LT(ok, 9) << "the bound must stop some runs for this test to test anything";
+}
+
+TEST(Batch, ResultsDoNotDependOnThreads) {
+  BatchSpec b = base_spec(2000);
+  b.measurement.noises.push_back({0.02, smlc::sim::kMeasurementNoiseStream});
+  for (int i = 0; i < 20; ++i) {
+    RunSpec r;
+    r.plant = vcm(1.0, 1.0);
+    r.controller = smlc_controller(1.0, 0.08);
+    r.seed = static_cast<std::uint64_t>(7 * i);
+    b.runs.push_back(r);
+  }
+  b.threads = 1;
+  const auto one = smlc::batch::run_batch(b);
+  b.threads = 2;
+  const auto two = smlc::batch::run_batch(b);
+  for (std::size_t i = 0; i < b.runs.size(); ++i) {
+    EXPECT_EQ(first_difference(one.runs[i].e_um, two.runs[i].e_um), -1) << "run " << i;
+  }
+  // Different seeds give different noise, so the runs differ from each other.
+  EXPECT_NE(first_difference(one.runs[0].e_um, one.runs[1].e_um), -1);
+}
+
+TEST(Batch, ProblemsAreNamed) {
+  BatchSpec b = base_spec(0);
+  b.sample_rate_hz = 50e3;  // the plant below is discretised at 100 kHz
+  b.decimation = 0;
+  RunSpec r;
+  r.plant = vcm(1.0, 1.0);
+  r.controller = smlc_controller(1.0, 0.08);
+  r.controller.smlc.N = 1;
+  b.runs.push_back(r);
+  const std::vector<std::string> p = smlc::batch::find_batch_problems(b);
+  auto has = [&](const std::string& s) {
+    for (const auto& m : p) {
+      if (m.find(s) != std::string::npos) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(has("ticks = 0: must be >= 1")) << ::testing::PrintToString(p);
+  EXPECT_TRUE(
+      has("runs[0]: plant.discrete.dt = 1e-05 s: must equal 1/(sample_rate_hz * "
+          "substeps) = 2e-05 s"))
+      << ::testing::PrintToString(p);
+  EXPECT_TRUE(has("runs[0]: controllers.smlc.N")) << ::testing::PrintToString(p);
+  EXPECT_TRUE(has("record.decimation = 0: must be an integer >= 1")) << ::testing::PrintToString(p);
+  EXPECT_THROW((void)smlc::batch::run_batch(b), std::invalid_argument);
+}
+
+TEST(Batch, IsaIsOneOfTheClones) {
+  const std::string isa = smlc::batch::batch_isa();
+  EXPECT_TRUE(isa == "avx512f" || isa == "avx2" || isa == "x86-64") << isa;
+}
+
+}  // namespace

@@ -1,0 +1,186 @@
+// The kernel templated on SIMD lanes (smlc/kernel/simd_lanes.hpp): lane l of
+// SlidingModeLearningController<Lanes<double, 8>> / PidController / DiscreteLtiStepper gives the
+// same bits as the scalar kernel fed lane l's inputs, including non-finite inputs in some lanes
+// only, saturation in some lanes only, and per-lane gains.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "smlc/kernel/lti_stepper.hpp"
+#include "smlc/kernel/pid.hpp"
+#include "smlc/kernel/simd_lanes.hpp"
+#include "smlc/kernel/smlc.hpp"
+
+namespace {
+
+constexpr int W = 8;
+using L = smlc::Lanes<double, W>;
+using smlc::InitStatus;
+using smlc::SmlcConfig;
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+// Lane l's error at sample k: smooth, with NaN/inf dropouts in some lanes at some samples and a
+// large excursion that makes the limited lanes saturate.
+double lane_error(int k, int l) {
+  if ((k + 13 * l) % 409 == 0 && l % 3 != 0) return std::numeric_limits<double>::quiet_NaN();
+  if ((k + 7 * l) % 997 == 0 && l == 5) return std::numeric_limits<double>::infinity();
+  const double base = 0.3 * std::sin(0.0021 * k * (1 + l)) + 0.05 * std::cos(0.37 * k);
+  return (k / 500) % 4 == 1 ? 40.0 * base : base;
+}
+
+SmlcConfig base_config() {
+  SmlcConfig c;
+  c.K = 2.3e-5;
+  c.Lambda = 2500.0;
+  c.KL = 0.08;
+  c.N = 25;
+  c.period_s = 1.0 / 60.0;
+  c.sp_s = 1.5 * c.period_s / c.N;
+  return c;
+}
+
+template <typename Config>
+void expect_lanes_match(const std::array<Config, W>& cfg, int samples) {
+  using LaneCtrl =
+      std::conditional_t<std::is_same_v<Config, SmlcConfig>, smlc::SlidingModeLearningController<L>,
+                         smlc::PidController<L>>;
+  using ScalarCtrl =
+      std::conditional_t<std::is_same_v<Config, SmlcConfig>,
+                         smlc::SlidingModeLearningController<double>, smlc::PidController<double>>;
+  LaneCtrl lanes;
+  ASSERT_EQ(lanes.init_lanes(cfg, 1e-5), InitStatus::kOk);
+  std::array<ScalarCtrl, W> one;
+  for (int l = 0; l < W; ++l) ASSERT_EQ(one[l].init(cfg[l], 1e-5), InitStatus::kOk);
+  int nonfinite = 0, saturated = 0;
+  for (int k = 0; k < samples; ++k) {
+    L e;
+    for (int l = 0; l < W; ++l) e.set(l, lane_error(k, l));
+    const auto r = lanes.step(e);
+    for (int l = 0; l < W; ++l) {
+      const auto s = one[l].step(e[l]);
+      ASSERT_TRUE(same_bits(r.u[l], s.u)) << "k=" << k << " lane " << l;
+      ASSERT_TRUE(same_bits(r.s[l], s.s)) << "k=" << k << " lane " << l;
+      ASSERT_TRUE(same_bits(r.w[l], s.w)) << "k=" << k << " lane " << l;
+      ASSERT_EQ(r.status[l], s.status) << "k=" << k << " lane " << l;
+      nonfinite += s.status == smlc::StepStatus::kNonFiniteInput;
+      saturated += s.status == smlc::StepStatus::kSaturated;
+    }
+  }
+  // The paths this test is for must have been taken.
+  EXPECT_GT(nonfinite, 0);
+  if (cfg[0].u_limit_a > 0) {
+    EXPECT_GT(saturated, 0);
+  }
+}
+
+TEST(Lanes, HelpersMatchScalarBitForBit) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::array<double, W> xs = {0.0, -0.0, 1.5, -2.5, inf, -inf, nan, 1e-310};
+  L x;
+  for (int l = 0; l < W; ++l) x.set(l, xs[l]);
+  const L sg = smlc::lanes::sign(x), sat = smlc::lanes::saturate_unit(x), ab = smlc::lanes::abs(x);
+  const auto fin = smlc::lanes::is_finite(x);
+  for (int l = 0; l < W; ++l) {
+    EXPECT_TRUE(same_bits(sg[l], smlc::lanes::sign(xs[l]))) << l;
+    EXPECT_TRUE(same_bits(sat[l], smlc::lanes::saturate_unit(xs[l]))) << l;
+    EXPECT_TRUE(same_bits(ab[l], smlc::lanes::abs(xs[l]))) << l;
+    EXPECT_EQ(fin[l], smlc::lanes::is_finite(xs[l])) << l;
+  }
+  EXPECT_TRUE(same_bits(L(-0.0)[3], -0.0)) << "broadcast keeps the sign of zero";
+  EXPECT_TRUE(smlc::lanes::any(fin) && !smlc::lanes::all(fin));
+}
+
+TEST(Lanes, SmlcPerLaneGainsMatchScalar) {
+  std::array<SmlcConfig, W> cfg;
+  for (int l = 0; l < W; ++l) {
+    cfg[l] = base_config();
+    cfg[l].K *= 1.0 + 0.1 * l;
+    cfg[l].Lambda *= 1.0 + 0.05 * l;
+    cfg[l].Gamma = l % 2 ? 1e5 : 0.0;
+    cfg[l].Q = l == 2 ? 1e-5 : 0.0;
+    cfg[l].KL = l == 3 ? 0.0 : cfg[l].KL * (1.0 + 0.2 * l);  // lane 3 does not learn
+    cfg[l].leakage_per_s = l == 6 ? 3.0 : 0.0;               // lane 6 leaks
+  }
+  expect_lanes_match(cfg, 6000);
+}
+
+TEST(Lanes, SmlcWithLimitLeadAndBoundaryLayerMatchesScalar) {
+  std::array<SmlcConfig, W> cfg;
+  for (int l = 0; l < W; ++l) {
+    cfg[l] = base_config();
+    cfg[l].u_limit_a = 0.004 + 0.002 * l;  // binds during the large excursions
+    cfg[l].lead_samples = 15;
+    cfg[l].boundary_layer = 50.0 * (1 + l);
+    cfg[l].Q = 2e-5;
+  }
+  expect_lanes_match(cfg, 6000);
+}
+
+TEST(Lanes, PidMatchesScalar) {
+  std::array<smlc::PidConfig, W> cfg;
+  for (int l = 0; l < W; ++l) cfg[l] = {2e-5 * (1 + 0.1 * l), 2000.0, l % 2 ? 1e4 : 0.0, 0.005};
+  expect_lanes_match(cfg, 4000);
+}
+
+TEST(Lanes, InitLanesRefusesMixedStructure) {
+  std::array<SmlcConfig, W> cfg;
+  cfg.fill(base_config());
+  cfg[4].N = 30;
+  smlc::SlidingModeLearningController<L> c;
+  EXPECT_EQ(c.init_lanes(cfg, 1e-5), InitStatus::kBadOption);
+  cfg[4] = base_config();
+  cfg[2].KL = -1.0;
+  EXPECT_EQ(c.init_lanes(cfg, 1e-5), InitStatus::kBadGain);
+  EXPECT_EQ(c.init_lanes(std::span<const SmlcConfig>(cfg.data(), 3), 1e-5), InitStatus::kBadOption);
+}
+
+TEST(Lanes, LtiStepperPerLaneMatrices) {
+  // Two different 3-state systems in alternate lanes.
+  Eigen::Matrix3d a0, a1;
+  a0 << 0.9, 0.1, 0.0, -0.2, 0.8, 0.05, 0.0, 0.3, 0.7;
+  a1 << 0.5, -0.1, 0.2, 0.1, 0.95, 0.0, -0.3, 0.0, 0.6;
+  Eigen::Vector3d b0(1.0, 0.5, -0.25), b1(0.1, -0.2, 0.3);
+  Eigen::RowVector3d c0(1.0, -1.0, 0.5), c1(0.3, 0.3, 0.3);
+  Eigen::Matrix<double, 1, 1> d;
+  d << 0.0;
+  struct Pack {
+    std::array<const Eigen::MatrixXd*, W> m;
+    [[nodiscard]] Eigen::Index rows() const { return m[0]->rows(); }
+    [[nodiscard]] Eigen::Index cols() const { return m[0]->cols(); }
+    L operator()(Eigen::Index i, Eigen::Index j) const {
+      L x;
+      for (int l = 0; l < W; ++l) x.set(l, (*m[l])(i, j));
+      return x;
+    }
+  };
+  const Eigen::MatrixXd A[2] = {a0, a1}, B[2] = {b0, b1}, C[2] = {c0, c1}, D = d;
+  Pack pa, pb, pc, pd;
+  for (int l = 0; l < W; ++l) {
+    pa.m[l] = &A[l % 2];
+    pb.m[l] = &B[l % 2];
+    pc.m[l] = &C[l % 2];
+    pd.m[l] = &D;
+  }
+  smlc::DiscreteLtiStepper<L, 16, 1, 1> lanes;
+  ASSERT_TRUE(lanes.init(pa, pb, pc, pd));
+  std::array<smlc::DiscreteLtiStepper<double, 16, 1, 1>, W> one;
+  for (int l = 0; l < W; ++l) ASSERT_TRUE(one[l].init(A[l % 2], B[l % 2], C[l % 2], D));
+  for (int k = 0; k < 500; ++k) {
+    L u;
+    for (int l = 0; l < W; ++l) u.set(l, std::sin(0.01 * k * (l + 1)));
+    lanes.step(u);
+    for (int l = 0; l < W; ++l) {
+      one[l].step(u[l]);
+      ASSERT_TRUE(same_bits(lanes.output_state_only(0)[l], one[l].output_state_only(0)))
+          << "k=" << k << " lane " << l;
+    }
+  }
+}
+
+}  // namespace
