@@ -3,6 +3,7 @@
 
 #include "commands.hpp"
 #include "scenario_cli.hpp"
+#include "smlc/scenario/keys.hpp"
 
 namespace smlc::cli {
 
@@ -20,10 +21,17 @@ void add_validate_command(CLI::App& app) {
       "2, or prints \"ok\" and the resolved configuration (TOML, every key).\n"
       "Example: smlc validate scenarios/examples/vcm_60hz_pd_vs_smlc.toml --set "
       "controllers.smlc.N=4000");
-  cmd->add_option("FILE", opt->file, "scenario file (TOML, or a summary.json)")->required();
+  cmd->add_option("FILE", opt->file, "scenario file (TOML, or a summary.json)");
   cmd->add_option("--set", opt->set, "override a key: --set key=value (repeatable)");
   cmd->add_flag("--json", opt->json, "print the resolved configuration as JSON");
+  cmd->add_flag("--keys", opt->keys,
+                "print the key table (Markdown, as in docs/scenario.md) and exit");
   cmd->callback([opt] {
+    if (opt->keys) {
+      std::cout << scenario::key_table_markdown();
+      return;
+    }
+    if (opt->file.empty()) throw CliExit(2, "smlc validate: FILE is required (or --keys)");
     const scenario::Scenario s = load_or_exit("validate", opt->file, opt->set);
     std::cout << "ok\n" << (opt->json ? scenario::to_json(s) + "\n" : scenario::to_toml(s));
   });

@@ -381,9 +381,14 @@ std::string suggest_key(std::string_view unknown) {
   const std::string_view par = parent(g);
   std::string best;
   int best_d = 1 << 30;
+  // A typed prefix of a key ("f1" for "f1_hz") counts as close as one edit.
+  const auto score = [](std::string_view typed, std::string_view cand) {
+    if (typed.size() >= 2 && cand.substr(0, typed.size()) == typed) return 1;
+    return edit_distance(typed, cand);
+  };
   for (const KeySpec& s : key_table()) {
     if (parent(s.key) != par) continue;
-    const int d = edit_distance(leaf, last_component(s.key));
+    const int d = score(leaf, last_component(s.key));
     if (d < best_d) {
       best_d = d;
       best = std::string(last_component(s.key));
@@ -405,6 +410,21 @@ std::string suggest_key(std::string_view unknown) {
     }
   }
   return best_d <= limit ? best : std::string();
+}
+
+std::string suggest_table(std::string_view unknown) {
+  static const std::vector<std::string_view> tables = {"plant",    "disturbance", "sensor",
+                                                       "actuator", "record",      "controllers"};
+  std::string best;
+  int best_d = 1 << 30;
+  for (std::string_view t : tables) {
+    const int d = edit_distance(unknown, t);
+    if (d < best_d) {
+      best_d = d;
+      best = std::string(t);
+    }
+  }
+  return best_d <= std::max(2, static_cast<int>(unknown.size()) / 3) ? best : std::string();
 }
 
 std::string range_rule(const KeySpec& s) {

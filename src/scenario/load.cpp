@@ -40,7 +40,9 @@ std::string LoadResult::problems_text() const {
 }
 
 std::int64_t Scenario::ticks() const noexcept {
-  return static_cast<std::int64_t>(std::llround(duration_s * sample_rate_hz));
+  // Whole samples covering the duration (20 periods at 100 kHz / 60 Hz: 33334 samples, so that
+  // period 20, which ends at ceil(20 x 5000/3), is complete); 1e-9 absorbs rounding.
+  return static_cast<std::int64_t>(std::ceil(duration_s * sample_rate_hz - 1e-9));
 }
 
 std::vector<double> Scenario::harmonic_frequencies_hz() const {
@@ -298,6 +300,11 @@ class Loader {
       if (v.is_object()) {
         if (path.empty() && kTables.count(k)) {
           check_keys(v, full);
+        } else if (path.empty()) {
+          const std::string hint = suggest_table(k);
+          add(full, "{...}",
+              "unknown table" + (hint.empty() ? "" : " (did you mean " + hint + "?)"));
+          bad_.insert(full);
         } else {
           unknown(full, "{...}", "unknown table");
         }
@@ -614,7 +621,8 @@ ControllerConfig build_controller(Loader& L, const std::string& name, const Scen
           "give either sp_s (s) or sp_over_h (knot spacings h = T/N), not both");
   }
   if (L.usable(pre + "sp_over_h")) {
-    k.sp_s = L.num(pre + "sp_over_h", 0.0) * k.period_s / k.N;
+    // With N < 2 (reported under N) the span is left at 0 rather than reported twice.
+    k.sp_s = k.N >= 2 ? L.num(pre + "sp_over_h", 0.0) * k.period_s / k.N : 0.0;
   } else {
     k.sp_s = L.num(pre + "sp_s", 0.0);
   }

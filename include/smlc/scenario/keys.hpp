@@ -46,6 +46,9 @@ struct KeySpec {
 /// of the same table, then on the whole key); "" when nothing is close.
 [[nodiscard]] std::string suggest_key(std::string_view unknown);
 
+/// The closest top-level table name to an unknown table ("plantt" -> "plant"); "" if none.
+[[nodiscard]] std::string suggest_table(std::string_view unknown);
+
 /// Levenshtein distance.
 [[nodiscard]] int edit_distance(std::string_view a, std::string_view b);
 
