@@ -1,0 +1,84 @@
+// smlc reproduce [--out DIR] [--only fig5,fig8,...]: the paper's study, claim by claim.
+#include <chrono>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+
+#include "commands.hpp"
+#include "smlc/io/files.hpp"
+#include "smlc/reproduce/claims.hpp"
+#include "smlc/reproduce/reproduce.hpp"
+
+namespace smlc::cli {
+
+void add_reproduce_command(CLI::App& app) {
+  struct Options {
+    std::string out = "smlc-results";
+    std::string only;
+    int jobs = 0;
+    bool no_plots = false;
+  };
+  auto opt = std::make_shared<Options>();
+  auto* cmd = app.add_subcommand(
+      "reproduce",
+      "Rerun every simulation and experiment of the paper (scenarios/*.toml), plot them like "
+      "the paper's figures, and report claim by claim what holds (DIR/report.md, "
+      "DIR/claims.json). Exits 0 whatever the verdicts.\n"
+      "Example: smlc reproduce --out smlc-results --only fig5,fig8");
+  cmd->add_option("--out", opt->out, "output folder (default: smlc-results)");
+  cmd->add_option("--only", opt->only,
+                  "comma-separated subset of fig2to4,fig5,fig6,fig7,fig8,fig12,fig13,sec4");
+  cmd->add_option("--jobs", opt->jobs, "threads for the simulations (default: all cores)");
+  cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
+  cmd->callback([opt] {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto since = [&] {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    };
+    reproduce::ReproduceOptions ro;
+    ro.scenarios_dir = io::data_dir() / "scenarios";
+    ro.jobs = opt->jobs;
+    std::stringstream ss(opt->only);
+    for (std::string id; std::getline(ss, id, ',');) {
+      if (!id.empty()) ro.only.push_back(id);
+    }
+    std::mutex mu;
+    ro.progress = [&](const std::string& what, double wall_s) {
+      std::lock_guard<std::mutex> lock(mu);
+      char b[64];
+      std::snprintf(b, sizeof b, "%7.2f s  ", since());
+      std::cerr << "smlc reproduce: " << b << what;
+      if (wall_s > 0) std::cerr << " (" << wall_s << " s)";
+      std::cerr << "\n";
+    };
+    std::cerr << "smlc reproduce: scenarios from " << ro.scenarios_dir.string() << "\n";
+    const std::vector<reproduce::ScenarioResult> results = reproduce::run_paper_scenarios(ro);
+    const std::filesystem::path dir(opt->out);
+    io::ensure_directory(dir);
+    std::vector<std::string> ids;
+    for (const auto& r : results) {
+      reproduce::write_scenario_results(r, dir);
+      ids.push_back(r.id);
+    }
+    const std::vector<reproduce::Claim> claims = reproduce::evaluate_claims(results);
+    for (const auto& [rel, text] : reproduce::plot_tables(results)) {
+      io::write_file_atomic(dir / rel, text);
+    }
+    io::write_file_atomic(dir / "claims.json", reproduce::claims_json(claims));
+    io::write_file_atomic(dir / "report.md", reproduce::report_markdown(results, claims));
+    std::cerr << "smlc reproduce: " << since() << " s  results written\n";
+    if (!opt->no_plots) {
+      reproduce::render_plots(dir, ids, 2);
+      std::cerr << "smlc reproduce: " << since() << " s  plots drawn\n";
+    }
+    std::cout << "\n" << reproduce::claims_table_text(claims) << "\n";
+    for (const auto& c : claims) {
+      std::cout << "- " << c.claim << " [" << reproduce::to_string(c.verdict) << "]: " << c.why
+                << "\n";
+    }
+    std::cout << "\nreport: " << (dir / "report.md").string()
+              << "  claims: " << (dir / "claims.json").string() << "  (" << since() << " s)\n";
+  });
+}
+
+}  // namespace smlc::cli

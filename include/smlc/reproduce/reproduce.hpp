@@ -1,0 +1,119 @@
+#pragma once
+/// The paper's study as scenarios (DESIGN.md sections 5 and 6): reading the scenario files of
+/// scenarios/ (one per figure), running them (in parallel over the machine's cores), and
+/// writing DIR/<scenario>/ in the results contract.
+///
+/// Multi-run scenarios. A paper scenario file is a scenario (docs/scenario.md) followed by an
+/// optional list of runs, each the base scenario plus `--set`-style overrides:
+///
+///   ... the scenario's keys ...
+///   [[runs]]
+///   name = "f0_5hz"
+///   set = ["disturbance.f0_hz=5", "controllers.smlc.N=20"]
+///
+/// The `[[runs]]` tables come last (everything before the first `[[runs]]` line is the base,
+/// loaded by scenario::load_scenario_text with each run's overrides, so messages keep the
+/// file's line numbers). A file without runs is one run named after the scenario.
+/// Real-time: no.
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "smlc/scenario/run.hpp"
+#include "smlc/scenario/scenario.hpp"
+
+namespace smlc::reproduce {
+
+/// The paper's scenarios, in report order.
+[[nodiscard]] const std::vector<std::string>& paper_scenario_ids();
+
+/// One run of a paper scenario: the base plus overrides ("key=value").
+struct RunDefinition {
+  std::string name;
+  std::vector<std::string> overrides;
+};
+
+/// A paper scenario file split into its base text and its runs.
+struct PaperScenarioFile {
+  std::string id;  ///< the file's stem (fig5, ...)
+  std::filesystem::path path;
+  std::string base_text;  ///< the scenario part (before the first [[runs]])
+  std::vector<RunDefinition> runs;
+  bool has_runs = false;  ///< false: one implicit run named `id`
+};
+
+/// Reads and splits a paper scenario file. Throws std::invalid_argument naming the file, the
+/// key and the rule (a runs entry without a name or with a non-string `set`, a duplicate name,
+/// a top-level key after [[runs]]).
+[[nodiscard]] PaperScenarioFile read_paper_scenario(const std::filesystem::path& file);
+
+/// Loads one run (base + overrides). Never throws for bad input: see LoadResult.
+[[nodiscard]] scenario::LoadResult load_run(const PaperScenarioFile& f, const RunDefinition& r);
+
+/// The outcome of one run.
+struct RunResult {
+  std::string name;
+  std::vector<std::string> overrides;
+  scenario::RunOutput output;
+  /// Set when the run needs allow_undersampled_basis: what validation says without it.
+  std::optional<std::string> refused_without_allow;
+};
+
+/// The outcome of one paper scenario.
+struct ScenarioResult {
+  std::string id;
+  std::filesystem::path file;
+  bool has_runs = false;
+  std::vector<RunResult> runs;
+  std::vector<std::string> warnings;  ///< load warnings and predicted divergences
+  double wall_s = 0;                  ///< summed over the runs (thread time)
+  /// fig2to4: the basis tables (CSV text) instead of a simulation.
+  std::string basis_shape_csv, basis_approx_csv, basis_kernel_csv, basis_regressor_csv;
+};
+
+/// Finds a run by name (nullptr if absent).
+[[nodiscard]] const RunResult* find_run(const ScenarioResult& s, const std::string& name);
+/// Finds a controller's outcome in a run (nullptr if absent).
+[[nodiscard]] const scenario::ControllerOutcome* find_controller(const RunResult& r,
+                                                                 const std::string& name);
+
+/// The basis tables of Figs. 2-4 for a learning controller (computed with the kernel's own
+/// regressor()): see ScenarioResult. `points` samples per period.
+void basis_tables(const scenario::Scenario& s, ScenarioResult& out, int points = 1001);
+
+struct ReproduceOptions {
+  std::filesystem::path scenarios_dir;  ///< where fig5.toml ... live
+  std::vector<std::string> only;        ///< empty: every paper scenario
+  int jobs = 0;                         ///< threads (0: hardware concurrency, at least 1)
+  /// Called (from worker threads, serialised) after each run: "fig8/f0_5hz", wall time.
+  std::function<void(const std::string&, double)> progress;
+};
+
+/// Runs the selected paper scenarios. Runs of all scenarios share one pool of threads; fig6
+/// reuses fig5's run when both are selected and their resolved configurations agree (apart
+/// from the name). Throws std::invalid_argument when a file is missing or invalid (every
+/// problem named), or when `only` names an unknown scenario.
+[[nodiscard]] std::vector<ScenarioResult> run_paper_scenarios(const ReproduceOptions& options);
+
+/// Loads and runs one paper scenario (serially): what the paper tests call.
+[[nodiscard]] ScenarioResult run_paper_scenario(const std::filesystem::path& file);
+
+/// Writes DIR/<id>/: summary.json (with `runs` for a multi-run scenario), and per run
+/// timeseries.csv and psd.csv (in DIR/<id>/ for a single run, DIR/<id>/<run>/ otherwise);
+/// fig2to4: the basis CSVs. Throws std::runtime_error naming the file on failure.
+void write_scenario_results(const ScenarioResult& s, const std::filesystem::path& dir);
+
+}  // namespace smlc::reproduce
+
+namespace smlc::reproduce {
+
+/// Renders the PNG plots of the given scenarios from DIR (scripts/plot_paper.py, matplotlib,
+/// under /usr/bin/python3), split over `processes` parallel Python processes. Each PNG is written
+/// to a temporary name and renamed. Throws std::runtime_error with the script's output when a
+/// process fails.
+void render_plots(const std::filesystem::path& dir, const std::vector<std::string>& ids,
+                  int processes = 2);
+
+}  // namespace smlc::reproduce

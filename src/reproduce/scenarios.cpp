@@ -1,0 +1,468 @@
+// Paper scenario files (base + [[runs]]), running them on a pool of threads, writing results.
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "smlc/io/files.hpp"
+#include "smlc/io/results.hpp"
+#include "smlc/kernel/smlc.hpp"
+#include "smlc/reproduce/reproduce.hpp"
+
+namespace smlc::reproduce {
+namespace fs = std::filesystem;
+using ojson = nlohmann::ordered_json;
+
+const std::vector<std::string>& paper_scenario_ids() {
+  static const std::vector<std::string> ids = {"fig2to4", "fig5",  "fig6",  "fig7",
+                                               "fig8",    "fig12", "fig13", "sec4"};
+  return ids;
+}
+
+namespace {
+
+std::string trim(const std::string& s) {
+  const auto a = s.find_first_not_of(" \t\r");
+  if (a == std::string::npos) return "";
+  return s.substr(a, s.find_last_not_of(" \t\r") - a + 1);
+}
+
+bool is_runs_header(const std::string& line) {
+  const std::string t = trim(line);
+  if (t.rfind("[[", 0) != 0) return false;
+  const auto close = t.find("]]");
+  return close != std::string::npos && trim(t.substr(2, close - 2)) == "runs";
+}
+
+}  // namespace
+
+PaperScenarioFile read_paper_scenario(const fs::path& file) {
+  PaperScenarioFile f;
+  f.path = file;
+  f.id = file.stem().string();
+  const std::string text = io::read_text_file(file);
+  // Split at the first [[runs]] line: the base keeps its line numbers for the loader.
+  std::size_t pos = 0, split = text.size();
+  while (pos < text.size()) {
+    const auto eol = text.find('\n', pos);
+    const std::string line = text.substr(pos, eol == std::string::npos ? eol : eol - pos);
+    if (is_runs_header(line)) {
+      split = pos;
+      break;
+    }
+    if (eol == std::string::npos) break;
+    pos = eol + 1;
+  }
+  f.base_text = text.substr(0, split);
+  if (split == text.size()) return f;
+  const std::string label = file.string();
+  toml::table tail;
+  try {
+    tail = toml::parse(text.substr(split), label);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream o;
+    o << label << ": runs: cannot parse the [[runs]] part: " << e.description();
+    throw std::invalid_argument(o.str());
+  }
+  for (const auto& [k, v] : tail) {
+    if (k.str() != "runs") {
+      throw std::invalid_argument(label + ": " + std::string(k.str()) +
+                                  ": unknown key after [[runs]]: the [[runs]] tables must come "
+                                  "last (scenario keys go before them)");
+    }
+  }
+  const toml::array* runs = tail["runs"].as_array();
+  if (!runs) throw std::invalid_argument(label + ": runs: must be an array of tables [[runs]]");
+  f.has_runs = true;
+  std::set<std::string> names;
+  int index = 0;
+  for (const toml::node& n : *runs) {
+    ++index;
+    const std::string key = "runs[" + std::to_string(index) + "]";
+    const toml::table* t = n.as_table();
+    if (!t) throw std::invalid_argument(label + ": " + key + ": must be a table");
+    RunDefinition r;
+    const auto name = (*t)["name"].value<std::string>();
+    if (!name || name->empty()) {
+      throw std::invalid_argument(label + ": " + key +
+                                  ".name: required, a non-empty string (the run's folder)");
+    }
+    if (name->find_first_of("/\\ ") != std::string::npos || *name == "." || *name == "..") {
+      throw std::invalid_argument(label + ": " + key + ".name = \"" + *name +
+                                  "\": must be a plain folder name (no /, \\ or spaces)");
+    }
+    if (!names.insert(*name).second) {
+      throw std::invalid_argument(label + ": " + key + ".name = \"" + *name +
+                                  "\": duplicate run name");
+    }
+    r.name = *name;
+    for (const auto& [k, v] : *t) {
+      if (k.str() != "name" && k.str() != "set") {
+        throw std::invalid_argument(label + ": " + key + "." + std::string(k.str()) +
+                                    ": unknown key (a run has name and set)");
+      }
+    }
+    if (const toml::node_view set = (*t)["set"]; set) {
+      const toml::array* a = set.as_array();
+      if (!a) {
+        throw std::invalid_argument(label + ": " + key +
+                                    ".set: must be an array of \"key=value\" strings");
+      }
+      for (const toml::node& s : *a) {
+        const auto str = s.value<std::string>();
+        if (!str) {
+          throw std::invalid_argument(label + ": " + key +
+                                      ".set: every entry must be a \"key=value\" string");
+        }
+        r.overrides.push_back(*str);
+      }
+    }
+    f.runs.push_back(std::move(r));
+  }
+  if (f.runs.empty()) throw std::invalid_argument(label + ": runs: at least one [[runs]] table");
+  return f;
+}
+
+scenario::LoadResult load_run(const PaperScenarioFile& f, const RunDefinition& r) {
+  scenario::LoadOptions o;
+  o.overrides = r.overrides;
+  return scenario::load_scenario_text(f.base_text, f.path.string(), f.path.parent_path(), o);
+}
+
+const RunResult* find_run(const ScenarioResult& s, const std::string& name) {
+  for (const auto& r : s.runs) {
+    if (r.name == name) return &r;
+  }
+  return nullptr;
+}
+
+const scenario::ControllerOutcome* find_controller(const RunResult& r, const std::string& name) {
+  for (const auto& c : r.output.controllers) {
+    if (c.name == name) return &c;
+  }
+  return nullptr;
+}
+
+void basis_tables(const scenario::Scenario& s, ScenarioResult& out, int points) {
+  const scenario::ControllerConfig* learner = nullptr;
+  for (const auto& c : s.controllers) {
+    if (c.learning) learner = &c;
+  }
+  if (!learner) {
+    throw std::invalid_argument(s.source_file +
+                                ": controllers: fig2to4 needs a learning controller (smlc*)");
+  }
+  SmlcConfig cfg = learner->smlc;
+  SlidingModeLearningController<double> k;
+  if (k.init(cfg, s.sample_time_s()) != InitStatus::kOk) {
+    throw std::invalid_argument(s.source_file + ": controllers." + learner->name +
+                                ": the kernel refused the configuration");
+  }
+  const int n = cfg.N;
+  const double T = cfg.period_s;
+  const double h = T / n;
+  const double sp = cfg.sp_s;
+  std::ostringstream shape, approx, kern, reg;
+  // Fig. 2: Phi_0 .. Phi_N on [0, T] (Phi_0 and Phi_N are one periodic hat).
+  shape << "t_s";
+  for (int i = 0; i <= n; ++i) shape << ",phi_" << i;
+  shape << "\n";
+  // Fig. 3: an influence function (Eq. 23's shape) and its N-hat interpolant.
+  const auto influence = [&](double t) {
+    const double th = 2 * std::numbers::pi * t / T;
+    return 0.1 + std::sin(th) + 0.5 * std::sin(2 * th) + 0.25 * std::sin(4 * th);
+  };
+  approx << "t_s,influence,approximation\n";
+  // Fig. 4: the kernel Ker(t, tau) over tau at three positions, and z_i(t) over t.
+  const double t1 = 0.25 * sp, t2 = 0.5 * T, t3 = T - 0.25 * sp;
+  kern << "tau_s,ker_t1,ker_t2,ker_t3\n";
+  reg << "t_s";
+  for (int i = 0; i < n; ++i) reg << ",z_" << i;
+  reg << "\n";
+  const double a = 0.5 * sp;  // half-width
+  const auto kernel = [&](double t, double tau) {
+    // Periodic distance; unit area (1/s) for sp > 0.
+    double d = std::fmod(std::abs(tau - t), T);
+    d = std::min(d, T - d);
+    return a > 0 && d < a ? (a - d) / (a * a) : 0.0;
+  };
+  std::vector<int> idx(static_cast<std::size_t>(k.active_count()));
+  std::vector<double> z(idx.size());
+  for (int p = 0; p < points; ++p) {
+    const double f = static_cast<double>(p) / (points - 1);
+    const double t = f * T;
+    shape << io::shortest(t);
+    for (int i = 0; i <= n; ++i) shape << "," << io::shortest(basis::hat(t / h - i));
+    shape << "\n";
+    double sum = 0;
+    for (int i = 0; i <= n; ++i) sum += influence(i * h) * basis::hat(t / h - i);
+    approx << io::shortest(t) << "," << io::shortest(influence(t)) << "," << io::shortest(sum)
+           << "\n";
+    kern << io::shortest(t) << "," << io::shortest(kernel(t1, t)) << ","
+         << io::shortest(kernel(t2, t)) << "," << io::shortest(kernel(t3, t)) << "\n";
+    std::vector<double> row(static_cast<std::size_t>(n), 0.0);
+    const int count = k.regressor(f < 1 ? f : 0.0, idx, z);
+    for (int c = 0; c < count; ++c) row[static_cast<std::size_t>(idx[c])] += z[c];
+    reg << io::shortest(t);
+    for (double v : row) reg << "," << io::shortest(v);
+    reg << "\n";
+  }
+  out.basis_shape_csv = shape.str();
+  out.basis_approx_csv = approx.str();
+  out.basis_kernel_csv = kern.str();
+  out.basis_regressor_csv = reg.str();
+}
+
+namespace {
+
+struct Job {
+  std::size_t scenario = 0;
+  std::size_t run = 0;
+  scenario::Scenario resolved;
+  double cost = 0;  ///< estimated work (ticks x controllers), for scheduling
+};
+
+std::string strip_name(const scenario::Scenario& s) {
+  scenario::Scenario c = s;
+  c.name.clear();
+  c.description.clear();
+  c.source_file.clear();
+  return scenario::to_json(c);
+}
+
+bool needs_allow(const RunDefinition& r) {
+  for (const auto& o : r.overrides) {
+    std::string k = o.substr(0, o.find('='));
+    if (trim(k) == "allow_undersampled_basis") return true;
+  }
+  return false;
+}
+
+RunResult execute(const Job& job, const RunDefinition& def) {
+  RunResult r;
+  r.name = def.name;
+  r.overrides = def.overrides;
+  r.output = scenario::run_scenario(job.resolved);
+  return r;
+}
+
+}  // namespace
+
+std::vector<ScenarioResult> run_paper_scenarios(const ReproduceOptions& options) {
+  std::vector<std::string> ids;
+  for (const std::string& id : paper_scenario_ids()) {
+    if (options.only.empty() ||
+        std::find(options.only.begin(), options.only.end(), id) != options.only.end()) {
+      ids.push_back(id);
+    }
+  }
+  for (const std::string& o : options.only) {
+    if (std::find(paper_scenario_ids().begin(), paper_scenario_ids().end(), o) ==
+        paper_scenario_ids().end()) {
+      std::string all;
+      for (const auto& id : paper_scenario_ids()) all += (all.empty() ? "" : ", ") + id;
+      throw std::invalid_argument("--only: unknown scenario \"" + o + "\" (one of " + all + ")");
+    }
+  }
+  std::vector<PaperScenarioFile> files;
+  std::vector<ScenarioResult> results;
+  std::vector<Job> jobs;
+  std::string errors;
+  for (const std::string& id : ids) {
+    PaperScenarioFile f = read_paper_scenario(options.scenarios_dir / (id + ".toml"));
+    if (!f.has_runs) f.runs.push_back({f.id, {}});
+    ScenarioResult sr;
+    sr.id = id;
+    sr.file = f.path;
+    sr.has_runs = f.has_runs;
+    sr.runs.resize(f.runs.size());
+    for (std::size_t i = 0; i < f.runs.size(); ++i) {
+      const RunDefinition& def = f.runs[i];
+      scenario::LoadResult lr = load_run(f, def);
+      for (const auto& p : lr.problems) {
+        if (!p.is_error()) sr.warnings.push_back(def.name + ": " + p.to_string());
+      }
+      if (!lr.ok()) {
+        errors += lr.problems_text();
+        continue;
+      }
+      RunResult& rr = sr.runs[i];
+      rr.name = def.name;
+      rr.overrides = def.overrides;
+      if (needs_allow(def)) {
+        RunDefinition strict = def;
+        strict.overrides.push_back("allow_undersampled_basis=false");
+        const scenario::LoadResult refused = load_run(f, strict);
+        if (!refused.ok()) rr.refused_without_allow = refused.problems_text();
+      }
+      if (id == "fig2to4") {
+        basis_tables(*lr.scenario, sr);
+        rr.output.scenario = *lr.scenario;
+        continue;
+      }
+      Job j;
+      j.scenario = results.size();
+      j.run = i;
+      j.resolved = *lr.scenario;
+      j.cost = static_cast<double>(j.resolved.ticks()) *
+               static_cast<double>(j.resolved.controllers.size());
+      jobs.push_back(std::move(j));
+    }
+    files.push_back(std::move(f));
+    results.push_back(std::move(sr));
+  }
+  if (!errors.empty()) throw std::invalid_argument(errors);
+
+  // fig6 reuses fig5's run when the configurations agree (apart from the name).
+  std::map<std::size_t, std::size_t> reuse;  // job index -> job index it copies
+  for (std::size_t a = 0; a < jobs.size(); ++a) {
+    if (results[jobs[a].scenario].id != "fig6") continue;
+    for (std::size_t b = 0; b < jobs.size(); ++b) {
+      if (results[jobs[b].scenario].id == "fig5" && jobs[b].run == jobs[a].run &&
+          strip_name(jobs[a].resolved) == strip_name(jobs[b].resolved)) {
+        reuse[a] = b;
+      }
+    }
+  }
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    if (!reuse.count(i)) order.push_back(i);
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t x, std::size_t y) { return jobs[x].cost > jobs[y].cost; });
+  int threads =
+      options.jobs > 0 ? options.jobs : static_cast<int>(std::thread::hardware_concurrency());
+  threads = std::clamp(threads, 1, static_cast<int>(std::max<std::size_t>(order.size(), 1)));
+  std::atomic<std::size_t> next{0};
+  std::mutex mu;
+  std::vector<std::string> failures;
+  auto worker = [&] {
+    while (true) {
+      const std::size_t k = next.fetch_add(1);
+      if (k >= order.size()) return;
+      const Job& job = jobs[order[k]];
+      const RunDefinition& def = files[job.scenario].runs[job.run];
+      const auto t0 = std::chrono::steady_clock::now();
+      try {
+        RunResult r = execute(job, def);
+        const double wall =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::lock_guard<std::mutex> lock(mu);
+        r.refused_without_allow = results[job.scenario].runs[job.run].refused_without_allow;
+        results[job.scenario].runs[job.run] = std::move(r);
+        results[job.scenario].wall_s += wall;
+        if (options.progress) {
+          const ScenarioResult& sr = results[job.scenario];
+          options.progress(sr.has_runs ? sr.id + "/" + def.name : sr.id, wall);
+        }
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mu);
+        failures.push_back(results[job.scenario].id + "/" + def.name + ": " + e.what());
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (!failures.empty()) {
+    std::string all;
+    for (const auto& f : failures) all += f + "\n";
+    throw std::runtime_error(all);
+  }
+  for (const auto& [a, b] : reuse) {
+    RunResult copy = results[jobs[b].scenario].runs[jobs[b].run];
+    copy.output.scenario = jobs[a].resolved;
+    results[jobs[a].scenario].runs[jobs[a].run] = std::move(copy);
+    if (options.progress) {
+      options.progress(results[jobs[a].scenario].id + " (reuses fig5's run)", 0.0);
+    }
+  }
+  for (ScenarioResult& sr : results) {
+    for (const RunResult& r : sr.runs) {
+      for (const auto& w : r.output.warnings) {
+        sr.warnings.push_back((sr.has_runs ? r.name + ": " : std::string()) + w);
+      }
+    }
+  }
+  return results;
+}
+
+ScenarioResult run_paper_scenario(const fs::path& file) {
+  ReproduceOptions o;
+  o.scenarios_dir = file.parent_path();
+  o.only = {file.stem().string()};
+  o.jobs = 1;
+  std::vector<ScenarioResult> r = run_paper_scenarios(o);
+  return std::move(r.front());
+}
+
+void write_scenario_results(const ScenarioResult& s, const fs::path& dir) {
+  const fs::path folder = dir / s.id;
+  io::ensure_directory(folder);
+  if (s.id == "fig2to4") {
+    io::write_file_atomic(folder / "shape_functions.csv", s.basis_shape_csv);
+    io::write_file_atomic(folder / "approximation.csv", s.basis_approx_csv);
+    io::write_file_atomic(folder / "kernels.csv", s.basis_kernel_csv);
+    io::write_file_atomic(folder / "regressors.csv", s.basis_regressor_csv);
+    if (!s.runs.empty()) {
+      ojson j;
+      j["scenario"] = s.id;
+      j["schema_version"] = io::kSchemaVersion;
+      j["config"] = ojson::parse(scenario::to_json(s.runs.front().output.scenario));
+      j["files"] = {"shape_functions.csv", "approximation.csv", "kernels.csv", "regressors.csv"};
+      io::write_file_atomic(folder / "summary.json", j.dump(2) + "\n");
+    }
+    return;
+  }
+  if (!s.has_runs) {
+    const RunResult& r = s.runs.front();
+    io::write_file_atomic(folder / "summary.json", io::summary_json(r.output));
+    io::write_file_atomic(folder / "timeseries.csv", io::timeseries_csv(r.output));
+    io::write_file_atomic(folder / "psd.csv", io::psd_csv(r.output));
+    return;
+  }
+  // A scenario with runs: summary.json lists them (each with its overrides, its resolved
+  // config and its controllers); each run's traces go to its own folder.
+  ojson top;
+  ojson runs = ojson::array();
+  for (const RunResult& r : s.runs) {
+    ojson one = ojson::parse(io::summary_json(r.output));
+    if (top.empty()) {
+      top["scenario"] = s.id;
+      for (const char* k : {"smlc_version", "schema_version", "seed"}) {
+        if (one.contains(k)) top[k] = one[k];
+      }
+    }
+    ojson entry;
+    entry["name"] = r.name;
+    entry["overrides"] = r.overrides;
+    if (r.refused_without_allow) {
+      entry["validation_without_allow_undersampled_basis"] = *r.refused_without_allow;
+    }
+    for (auto it = one.begin(); it != one.end(); ++it) {
+      if (it.key() != "scenario" && it.key() != "smlc_version" && it.key() != "schema_version") {
+        entry[it.key()] = it.value();
+      }
+    }
+    runs.push_back(entry);
+    const fs::path rd = folder / r.name;
+    io::ensure_directory(rd);
+    io::write_file_atomic(rd / "timeseries.csv", io::timeseries_csv(r.output));
+    io::write_file_atomic(rd / "psd.csv", io::psd_csv(r.output));
+  }
+  top["runs"] = runs;
+  io::write_file_atomic(folder / "summary.json", top.dump(2) + "\n");
+}
+
+}  // namespace smlc::reproduce
