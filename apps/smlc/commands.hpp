@@ -17,5 +17,7 @@ void add_bode_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_validate_command(CLI::App& app);
 void add_analyze_command(CLI::App& app);
+void add_reproduce_command(CLI::App& app);
+void add_faults_command(CLI::App& app);
 
 }  // namespace smlc::cli

@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   smlc::cli::add_run_command(app);
   smlc::cli::add_validate_command(app);
   smlc::cli::add_analyze_command(app);
+  smlc::cli::add_reproduce_command(app);
+  smlc::cli::add_faults_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
