@@ -15,14 +15,14 @@ function compare_peers(workload_path, outdir)
   sys = ss(Acl, Bcl, Ccl, 0, dt);
   times = zeros(1, 3);
   for r = 1:3
-    tic; y = lsim(sys, d); times(r) = toc;
+    t0 = cputime; y = lsim(sys, d); times(r) = cputime - t0;
   end
   write_result(outdir, 'lsim_pd', median(times), y);
 
   % Per-sample SMLC loop, the kernel's law with the z table the workload carries.
   g = w.smlc; ph = w.phase;
   P = ph.P; Q = ph.Q; act = ph.active; first = ph.first(:); Z = reshape(ph.z, act, P).';
-  tic;
+  t0 = cputime;
   coeff = zeros(g.N, 1); x = zeros(m, 1); e_prev = 0; r = 0; kl_dt = g.KL * dt;
   e_out = zeros(n, 1);
   for i = 1:n
@@ -38,7 +38,7 @@ function compare_peers(workload_path, outdir)
     r = mod(r + Q, P);
     e_out(i) = e;
   end
-  write_result(outdir, 'loop_smlc', toc, e_out);
+  write_result(outdir, 'loop_smlc', cputime - t0, e_out);
 end
 
 function write_result(outdir, name, seconds, e)

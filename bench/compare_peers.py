@@ -79,13 +79,15 @@ def closed_loop_pd(w):
 
 
 def timed(fn, min_time_s=0.5, max_reps=50):
-    """Median wall time of fn() over repetitions filling about min_time_s; returns (t, result)."""
+    """Median CPU (process) time of fn() over repetitions filling about min_time_s.
+
+    Returns (seconds, the last result). CPU time, as smlc's Google Benchmark rate."""
     times, result = [], None
-    start = time.perf_counter()
-    while len(times) < max_reps and (len(times) < 3 or time.perf_counter() - start < min_time_s):
-        t0 = time.perf_counter()
+    start = time.process_time()
+    while len(times) < max_reps and (len(times) < 3 or time.process_time() - start < min_time_s):
+        t0 = time.process_time()
         result = fn()
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
         if times[-1] > min_time_s:  # slow peers: one run is enough
             break
     return float(np.median(times)), result
@@ -245,7 +247,8 @@ def main():
                "yes" if agrees else "NO"))
     print()
     print("ratio = samples/s of the tool / samples/s of smlc on the same controller; "
-          "samples/s of the peers: median wall time of whole runs of %d samples" % n)
+          "samples/s of the peers: median CPU time (process time; Octave cputime) of whole "
+          "runs of %d samples, as smlc's Google Benchmark rate is CPU time" % n)
     return 0 if ok else 1
 
 
