@@ -27,6 +27,16 @@ double fraction_of(std::uint64_t phase_u64) noexcept {
   return static_cast<double>(phase_u64 >> 11) * 0x1.0p-53;
 }
 
+// Periodic linear interpolation of one period of samples at phase fraction f in [0, 1).
+double interpolate(const std::vector<double>& samples, double fraction) noexcept {
+  const double pos = fraction * static_cast<double>(samples.size());
+  const auto i = static_cast<std::size_t>(pos);
+  const double f = pos - static_cast<double>(i);
+  const std::size_t i0 = i % samples.size();
+  const std::size_t i1 = (i0 + 1) % samples.size();
+  return samples[i0] + f * (samples[i1] - samples[i0]);
+}
+
 int max_order(const CompositeSinusoid& s) {
   int m = 0;
   for (const auto& h : s.harmonics) m = std::max(m, h.order);
@@ -158,13 +168,7 @@ SignalGenerator::SignalGenerator(const SignalSpec& spec, double fs, std::uint64_
 
 double SignalGenerator::waveform_rational(const Periodic& c, std::uint64_t r) noexcept {
   if (c.is_table_waveform) {
-    const double pos =
-        static_cast<double>(r) / static_cast<double>(c.p) * static_cast<double>(c.samples.size());
-    const auto i = static_cast<std::size_t>(pos);
-    const double f = pos - static_cast<double>(i);
-    const std::size_t i0 = i % c.samples.size();
-    const std::size_t i1 = (i0 + 1) % c.samples.size();
-    return c.samples[i0] + f * (c.samples[i1] - c.samples[i0]);
+    return interpolate(c.samples, static_cast<double>(r) / static_cast<double>(c.p));
   }
   double v = c.bias;
   for (const auto& h : c.harmonics) {
@@ -176,14 +180,7 @@ double SignalGenerator::waveform_rational(const Periodic& c, std::uint64_t r) no
 }
 
 double SignalGenerator::waveform(const Periodic& c, std::uint64_t phase) noexcept {
-  if (c.is_table_waveform) {
-    const double pos = fraction_of(phase) * static_cast<double>(c.samples.size());
-    const auto i = static_cast<std::size_t>(pos);
-    const double f = pos - static_cast<double>(i);
-    const std::size_t i0 = i % c.samples.size();
-    const std::size_t i1 = (i0 + 1) % c.samples.size();
-    return c.samples[i0] + f * (c.samples[i1] - c.samples[i0]);
-  }
+  if (c.is_table_waveform) return interpolate(c.samples, fraction_of(phase));
   double v = c.bias;
   for (const auto& h : c.harmonics) {
     const std::uint64_t ph = static_cast<std::uint64_t>(h.order) * phase;  // mod 2^64: exact

@@ -140,7 +140,6 @@ AnyLoop make_loop(const SimulationSpec& spec, const ControllerSpec& c, double dt
 void run_pass(const SimulationSpec& spec, std::vector<LoopRun>& runs,
               std::vector<ControllerResult>& results) {
   const double fs = spec.sample_rate_hz;
-  const double dt = 1.0 / fs;
   SignalGenerator gin(spec.input_disturbance, fs, spec.seed, "input_disturbance");
   SignalGenerator gmeas(spec.measurement, fs, spec.seed, "measurement");
   SignalGenerator gref(spec.reference, fs, spec.seed, "reference");
@@ -219,7 +218,7 @@ void run_pass(const SimulationSpec& spec, std::vector<LoopRun>& runs,
                                              spec.reference.empty() ? nullptr : r.data(), out);
             if (was_running && !l.running) {
               res.status = RunStatus::kDiverged;
-              res.diverged_at_s = static_cast<double>(l.diverged_tick) * dt;
+              res.diverged_at_s = static_cast<double>(l.diverged_tick) / fs;
               res.diverged_cause = l.cause;
             }
             return c;
@@ -475,7 +474,7 @@ SimulationResult simulate(const SimulationSpec& spec) {
   const std::int64_t recorded = (spec.ticks + spec.record.decimation - 1) / spec.record.decimation;
   out.time_s.resize(static_cast<std::size_t>(recorded));
   for (std::int64_t i = 0; i < recorded; ++i) {
-    out.time_s[static_cast<std::size_t>(i)] = static_cast<double>(i * spec.record.decimation) * dt;
+    out.time_s[static_cast<std::size_t>(i)] = static_cast<double>(i * spec.record.decimation) / fs;
   }
   out.controllers.resize(spec.controllers.size());
   for (std::size_t i = 0; i < spec.controllers.size(); ++i) {
