@@ -16,6 +16,8 @@ struct CliExit : std::runtime_error {
 void add_bode_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_validate_command(CLI::App& app);
+void add_sweep_command(CLI::App& app);
+void add_margins_command(CLI::App& app);
 void add_analyze_command(CLI::App& app);
 void add_reproduce_command(CLI::App& app);
 void add_faults_command(CLI::App& app);

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   smlc::cli::add_bode_command(app);
   smlc::cli::add_run_command(app);
   smlc::cli::add_validate_command(app);
+  smlc::cli::add_sweep_command(app);
+  smlc::cli::add_margins_command(app);
   smlc::cli::add_analyze_command(app);
   smlc::cli::add_reproduce_command(app);
   smlc::cli::add_faults_command(app);

@@ -74,6 +74,16 @@ PidConfig linear_part(const ControllerConfig& c) {
   return {c.smlc.K, c.smlc.Lambda, c.smlc.Gamma, 0.0};
 }
 
+StateSpace scenario_response(const Scenario& s, const std::string& name, analysis::Response which) {
+  for (const ControllerConfig& c : s.controllers) {
+    if (c.name == name) return analysis::loop_system(loop_plant(s), linear_part(c), 0, which);
+  }
+  std::string names;
+  for (const ControllerConfig& c : s.controllers) names += (names.empty() ? "" : ", ") + c.name;
+  throw std::invalid_argument("--controller \"" + name +
+                              "\": no such controller (the scenario has " + names + ")");
+}
+
 analysis::ConvergenceInputs convergence_inputs(const Scenario& s, const ControllerConfig& c) {
   analysis::ConvergenceInputs in;
   in.plant = loop_plant(s);

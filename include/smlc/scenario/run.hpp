@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "smlc/analysis/convergence.hpp"
+#include "smlc/analysis/loop_response.hpp"
 #include "smlc/analysis/metrics.hpp"
 #include "smlc/scenario/scenario.hpp"
 #include "smlc/sim/simulation.hpp"
@@ -28,6 +29,13 @@ namespace smlc::scenario {
 
 /// The linear part (w~ = 0, Q = 0) of a controller as a PidConfig.
 [[nodiscard]] PidConfig linear_part(const ControllerConfig& c);
+
+/// The response `which` of controller `name`'s linear loop on the scenario's plant at the
+/// controller rate (for `smlc bode --scenario FILE --response ...`): plant (with the sensor
+/// delay), controller C(z), loop L, sensitivity, complementary sensitivity, or the
+/// input-disturbance-to-error map. Throws std::invalid_argument for an unknown name.
+[[nodiscard]] StateSpace scenario_response(const Scenario& s, const std::string& name,
+                                           analysis::Response which);
 
 struct ControllerOutcome {
   std::string name;

@@ -1,0 +1,109 @@
+// smlc sweep FILE --vary key=start:stop:count[:log] ... [--jobs N]: a grid of runs in parallel.
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+
+#include "commands.hpp"
+#include "scenario_cli.hpp"
+#include "smlc/io/files.hpp"
+#include "smlc/scenario/sweep.hpp"
+
+namespace smlc::cli {
+namespace {
+std::atomic<bool> g_stop{false};
+extern "C" void on_sigint(int) { g_stop.store(true); }
+}  // namespace
+
+void add_sweep_command(CLI::App& app) {
+  struct Options {
+    std::string file, out, metric;
+    std::vector<std::string> vary, set;
+    int jobs = 0;
+    bool no_plot = false;
+  };
+  auto opt = std::make_shared<Options>();
+  auto* cmd = app.add_subcommand(
+      "sweep",
+      "Run a grid of a scenario in parallel: one CSV table (varied values + headline metrics) "
+      "and one PNG plot of a metric. Run i has the seed derive_seed(seed, i): the table does "
+      "not depend on --jobs. Ctrl-C keeps the finished rows and marks the table partial (exit "
+      "130).\n"
+      "Example: smlc sweep scenarios/examples/vcm_60hz_pd_vs_smlc.toml --vary "
+      "controllers.smlc.N=10:40:4 --vary controllers.smlc.KL=0.02:0.2:4:log --jobs 2");
+  cmd->add_option("FILE", opt->file, "scenario file")->required();
+  cmd->add_option("--vary", opt->vary, "key=start:stop:count[:log] (repeatable; 1 or more)")
+      ->required();
+  cmd->add_option("--set", opt->set, "override a key for every run: --set key=value");
+  cmd->add_option("--jobs", opt->jobs, "threads (default: all cores)");
+  cmd->add_option("--out", opt->out, "output folder (default: smlc-results/<name>-sweep)");
+  cmd->add_option("--metric", opt->metric,
+                  "column to plot (default: the first learning controller's steady_rms_um)");
+  cmd->add_flag("--no-plot", opt->no_plot, "skip the PNG plot");
+  cmd->callback([opt] {
+    std::vector<scenario::SweepAxis> axes;
+    try {
+      for (const auto& v : opt->vary) axes.push_back(scenario::parse_axis(v));
+    } catch (const std::invalid_argument& e) {
+      throw CliExit(2, std::string("smlc sweep: ") + e.what());
+    }
+    const scenario::Scenario s = load_or_exit("sweep", opt->file, opt->set);
+    const bool tty = ::isatty(2) != 0;
+    g_stop.store(false);
+    auto* previous = std::signal(SIGINT, on_sigint);
+    scenario::SweepResult r;
+    try {
+      r = scenario::run_sweep(opt->file, opt->set, axes, opt->jobs, &g_stop,
+                              [tty](std::int64_t done, std::int64_t total) {
+                                if (!tty) return;
+                                const int width = 40;
+                                const int fill = static_cast<int>(width * done / total);
+                                std::fprintf(stderr, "\r[%.*s%*s] %lld/%lld", fill,
+                                             "########################################",
+                                             width - fill, "", static_cast<long long>(done),
+                                             static_cast<long long>(total));
+                                if (done == total) std::fprintf(stderr, "\n");
+                              });
+    } catch (const std::invalid_argument& e) {
+      std::signal(SIGINT, previous);
+      throw CliExit(2, std::string("smlc sweep: invalid grid: ") + e.what());
+    }
+    std::signal(SIGINT, previous);
+    const std::filesystem::path dir =
+        opt->out.empty() ? std::filesystem::path("smlc-results") / (s.name + "-sweep")
+                         : std::filesystem::path(opt->out);
+    io::ensure_directory(dir);
+    io::write_file_atomic(dir / "sweep.csv", scenario::sweep_csv(r));
+    std::string metric = opt->metric;
+    if (metric.empty()) {
+      for (const auto& c : s.controllers) {
+        if (c.learning) {
+          metric = c.name + ".steady_rms_um";
+          break;
+        }
+      }
+      if (metric.empty()) metric = s.controllers.front().name + ".steady_rms_um";
+    }
+    if (!opt->no_plot && !r.rows.empty()) {
+      std::vector<std::string> args = {"--csv", (dir / "sweep.csv").string(), "--metric", metric};
+      for (const auto& a : axes) {
+        args.push_back("--axis");
+        args.push_back(a.key);
+      }
+      io::run_plot_script("plot_sweep.py", args, dir / "sweep.png");
+    }
+    const double rate = r.wall_s > 0 ? static_cast<double>(r.rows.size()) / r.wall_s : 0.0;
+    std::cout << "wrote " << (dir / "sweep.csv").string() << (opt->no_plot ? "" : " and sweep.png")
+              << ": " << r.rows.size() << " of " << r.total << " runs in " << r.wall_s << " s ("
+              << rate << " runs/s)\n";
+    if (r.partial) {
+      throw CliExit(130, "smlc sweep: interrupted: " + std::to_string(r.rows.size()) + " of " +
+                             std::to_string(r.total) +
+                             " runs finished; the table is marked partial");
+    }
+  });
+}
+
+}  // namespace smlc::cli

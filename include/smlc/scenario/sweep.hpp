@@ -1,0 +1,55 @@
+#pragma once
+/// A grid of runs of one scenario (`smlc sweep`): each varied key takes `count` values from
+/// start to stop (linear or log), the grid is their Cartesian product (the first --vary varies
+/// slowest), and run i gets the seed derive_seed(scenario seed, i), so the table does not depend
+/// on the number of threads. Real-time: no.
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "smlc/scenario/scenario.hpp"
+
+namespace smlc::scenario {
+
+struct SweepAxis {
+  std::string key;
+  double start = 0, stop = 0;
+  int count = 1;
+  bool log = false;
+  [[nodiscard]] std::vector<double> values() const;
+};
+
+/// Parses "key=start:stop:count[:log]"; throws std::invalid_argument naming the text and rule.
+[[nodiscard]] SweepAxis parse_axis(const std::string& text);
+
+struct SweepRow {
+  std::int64_t index = 0;
+  std::vector<double> values;  ///< one per axis
+  std::uint64_t seed = 0;
+  std::vector<std::string> cells;  ///< headline metrics, CSV-ready ("" for null)
+  std::string error;               ///< a run that could not be set up (invalid point)
+};
+
+struct SweepResult {
+  std::vector<std::string> header;  ///< index, seed, the axes' keys, then the metric columns
+  std::vector<SweepRow> rows;       ///< completed rows, in index order
+  std::int64_t total = 0;
+  bool partial = false;  ///< stopped (SIGINT) before every run finished
+  double wall_s = 0;
+};
+
+/// Runs the grid on `jobs` threads (0 = all cores). `stop` is polled between runs (SIGINT);
+/// `progress(done, total)` is called after each run from the worker threads (serialised).
+/// Every grid point is validated with the scenario's rules first: throws std::invalid_argument
+/// listing the problems of the first point that has any.
+[[nodiscard]] SweepResult run_sweep(
+    const std::string& file, const std::vector<std::string>& sets,
+    const std::vector<SweepAxis>& axes, int jobs, const std::atomic<bool>* stop = nullptr,
+    const std::function<void(std::int64_t, std::int64_t)>& progress = {});
+
+/// The table as CSV; a partial table ends with a "# partial: N of M runs finished" line.
+[[nodiscard]] std::string sweep_csv(const SweepResult& r);
+
+}  // namespace smlc::scenario
