@@ -3,10 +3,59 @@
 /// fixed maximum size, no heap, fixed-order scalar arithmetic (so a run gives the same bits for a
 /// given build; DESIGN.md section 2). Real-time: step() and output() are noexcept,
 /// allocation-free, O(n^2).
+///
+/// Summation order (the definition, for every Scalar and every caller: the simulator, the
+/// batched engine and the benchmarks use this one stepper, so they stay bit-identical):
+///   - a row product r = sum_j M[i][j] x[j] over j in [0, n) is a pairwise tree: the range
+///     [lo, hi) of length L > 1 is split at lo + P, P the largest power of two below L, and
+///     r(lo, hi) = r(lo, lo + P) + r(lo + P, hi); a range of one is the product itself, an empty
+///     range is 0. For n = 9: (((p0+p1)+(p2+p3))+((p4+p5)+(p6+p7)))+p8.
+///   - the input terms are then added in order: ((r + b0 u0) + b1 u1) ...; the same for D u.
+/// The tree shortens the dependency chain of y = C x from n additions to ceil(log2 n) and lets
+/// the A x part of the update run while the controller computes u. State counts 1..16 are
+/// dispatched (a switch on n, taken at every call but always the same way) to code unrolled
+/// for that n; larger MaxStates fall back to the same tree order with a run-time length.
 #include <array>
 #include <cstddef>
 
 namespace smlc {
+
+namespace detail {
+
+/// Largest power of two strictly below len (len >= 2).
+constexpr int lti_tree_split(int len) noexcept {
+  int p = 1;
+  while (p * 2 < len) p *= 2;
+  return p;
+}
+
+/// Pairwise-tree sum of term(j) over j in [Lo, Hi) (the order in the header comment).
+template <int Lo, int Hi, typename Term>
+inline auto lti_tree_sum(const Term& term) noexcept {
+  if constexpr (Hi - Lo <= 1) {
+    static_assert(Hi - Lo == 1, "an empty range has no terms");
+    return term(Lo);
+  } else {
+    constexpr int kMid = Lo + lti_tree_split(Hi - Lo);
+    return lti_tree_sum<Lo, kMid>(term) + lti_tree_sum<kMid, Hi>(term);
+  }
+}
+
+/// The same tree with a run-time range [lo, hi), hi > lo.
+template <typename Term>
+inline auto lti_tree_sum(const Term& term, int lo, int hi) noexcept {
+  if (hi - lo == 1) return term(lo);
+  const int mid = lo + lti_tree_split(hi - lo);
+  return lti_tree_sum(term, lo, mid) + lti_tree_sum(term, mid, hi);
+}
+
+/// Elementwise sum of two arrays over the first n entries (what the compiler vectorises).
+template <int N, typename Scalar, std::size_t M>
+inline void lti_add_into(std::array<Scalar, M>& a, const std::array<Scalar, M>& b) noexcept {
+  for (int i = 0; i < N; ++i) a[i] = a[i] + b[i];
+}
+
+}  // namespace detail
 
 template <typename Scalar = double, int MaxStates = 16, int MaxInputs = 2, int MaxOutputs = 2>
 class DiscreteLtiStepper {
@@ -27,9 +76,13 @@ class DiscreteLtiStepper {
     n_ = n;
     m_ = m;
     p_ = p;
+    at_ = {};
+    bt_ = {};
+    c_ = {};
+    d_ = {};
     for (int i = 0; i < n; ++i) {
-      for (int j = 0; j < n; ++j) a_[i][j] = Scalar(a(i, j));
-      for (int j = 0; j < m; ++j) b_[i][j] = Scalar(b(i, j));
+      for (int j = 0; j < n; ++j) at_[j][i] = Scalar(a(i, j));
+      for (int j = 0; j < m; ++j) bt_[j][i] = Scalar(b(i, j));
     }
     for (int i = 0; i < p; ++i) {
       for (int j = 0; j < n; ++j) c_[i][j] = Scalar(c(i, j));
@@ -41,30 +94,23 @@ class DiscreteLtiStepper {
 
   void reset() noexcept { x_.fill(Scalar(0)); }
 
-  /// y = C x + D u for output i.
+  /// y = C x + D u for output i (C x in the tree order of the header, then D u in order).
   [[nodiscard]] Scalar output(int i, const Scalar* u) const noexcept {
-    Scalar y = Scalar(0);
-    for (int j = 0; j < n_; ++j) y = y + c_[i][j] * x_[j];
+    Scalar y = output_state_only(i);
     for (int j = 0; j < m_; ++j) y = y + d_[i][j] * u[j];
     return y;
   }
   /// y = C x (the strictly proper part: what a sensor reads before the input of this sample).
   [[nodiscard]] Scalar output_state_only(int i = 0) const noexcept {
-    Scalar y = Scalar(0);
-    for (int j = 0; j < n_; ++j) y = y + c_[i][j] * x_[j];
-    return y;
+    return dispatch([&]<int N>() { return row_dot<N>(c_[i]); });
   }
 
   /// x <- A x + B u.
   void step(const Scalar* u) noexcept {
-    std::array<Scalar, MaxStates> nx;
-    for (int i = 0; i < n_; ++i) {
-      Scalar acc = Scalar(0);
-      for (int j = 0; j < n_; ++j) acc = acc + a_[i][j] * x_[j];
-      for (int j = 0; j < m_; ++j) acc = acc + b_[i][j] * u[j];
-      nx[i] = acc;
-    }
-    for (int i = 0; i < n_; ++i) x_[i] = nx[i];
+    dispatch([&]<int N>() {
+      step_n<N>(u);
+      return 0;
+    });
   }
   /// x <- A x + B u for a single input; further inputs (if any) are taken as zero.
   void step(Scalar u) noexcept {
@@ -80,9 +126,73 @@ class DiscreteLtiStepper {
   [[nodiscard]] const std::array<Scalar, MaxStates>& state() const noexcept { return x_; }
 
  private:
+  static constexpr int kUnrolled = MaxStates < 16 ? MaxStates : 16;  // sizes with their own code
+  static constexpr int kRuntime = -1;                                // N for the run-time tree
+
+  // Calls f.template operator()<N>() with N = n_ for 0 <= n_ <= kUnrolled, else N = kRuntime.
+  template <int N = 0, typename F>
+  auto dispatch(F&& f) const noexcept {
+    if constexpr (N > kUnrolled) {
+      return f.template operator()<kRuntime>();
+    } else {
+      if (n_ == N) return f.template operator()<N>();
+      return dispatch<N + 1>(static_cast<F&&>(f));
+    }
+  }
+
+  // Row i of C times x in the tree order.
+  template <int N>
+  [[nodiscard]] Scalar row_dot(const std::array<Scalar, MaxStates>& row) const noexcept {
+    const auto term = [&](int j) { return row[j] * x_[j]; };
+    if constexpr (N == 0) {
+      return Scalar(0);
+    } else if constexpr (N == kRuntime) {
+      return n_ > 0 ? detail::lti_tree_sum(term, 0, n_) : Scalar(0);
+    } else {
+      return detail::lti_tree_sum<0, N>(term);
+    }
+  }
+
+  // A x for all rows at once, column by column: element i of the result is row i's tree sum
+  // (the same operations per element as row_dot; the elementwise form vectorises across rows).
+  template <int N, int Lo, int Hi>
+  [[nodiscard]] std::array<Scalar, MaxStates> a_times_x() const noexcept {
+    std::array<Scalar, MaxStates> r;
+    if constexpr (Hi - Lo == 1) {
+      for (int i = 0; i < N; ++i) r[i] = at_[Lo][i] * x_[Lo];
+    } else {
+      constexpr int kMid = Lo + detail::lti_tree_split(Hi - Lo);
+      r = a_times_x<N, Lo, kMid>();
+      detail::lti_add_into<N>(r, a_times_x<N, kMid, Hi>());
+    }
+    return r;
+  }
+
+  template <int N>
+  void step_n(const Scalar* u) noexcept {
+    std::array<Scalar, MaxStates> nx;
+    if constexpr (N == 0) {
+      return;
+    } else if constexpr (N == kRuntime) {
+      for (int i = 0; i < n_; ++i) {
+        nx[i] = detail::lti_tree_sum([&](int j) { return at_[j][i] * x_[j]; }, 0, n_);
+      }
+      for (int j = 0; j < m_; ++j) {
+        for (int i = 0; i < n_; ++i) nx[i] = nx[i] + bt_[j][i] * u[j];
+      }
+      for (int i = 0; i < n_; ++i) x_[i] = nx[i];
+    } else {
+      nx = a_times_x<N, 0, N>();
+      for (int j = 0; j < m_; ++j) {
+        for (int i = 0; i < N; ++i) nx[i] = nx[i] + bt_[j][i] * u[j];
+      }
+      for (int i = 0; i < N; ++i) x_[i] = nx[i];
+    }
+  }
+
   int n_ = 0, m_ = 1, p_ = 1;
-  std::array<std::array<Scalar, MaxStates>, MaxStates> a_{};
-  std::array<std::array<Scalar, MaxInputs>, MaxStates> b_{};
+  std::array<std::array<Scalar, MaxStates>, MaxStates> at_{};  // A transposed: at_[j][i] = A(i, j)
+  std::array<std::array<Scalar, MaxStates>, MaxInputs> bt_{};  // B transposed: bt_[j][i] = B(i, j)
   std::array<std::array<Scalar, MaxStates>, MaxOutputs> c_{};
   std::array<std::array<Scalar, MaxInputs>, MaxOutputs> d_{};
   std::array<Scalar, MaxStates> x_{};
