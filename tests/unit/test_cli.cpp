@@ -1,0 +1,163 @@
+// The built command line (SMLC_CLI): exit codes, messages, nothing written on invalid input,
+// divergence as a result (exit 0), sweep tables independent of --jobs, --help examples, and
+// every example command of docs/scenario.md and docs/results.md.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "smlc/io/files.hpp"
+
+namespace fs = std::filesystem;
+namespace {
+
+struct Result {
+  int code;
+  std::string out;  // stdout and stderr
+};
+
+// Runs a shell command in `dir`, with `smlc` on PATH being the built CLI.
+Result sh(const std::string& cmd, const fs::path& dir) {
+  const fs::path cli = SMLC_CLI;
+  const std::string full = "cd '" + dir.string() + "' && PATH='" + cli.parent_path().string() +
+                           "':\"$PATH\" " + cmd + " 2>&1";
+  FILE* p = ::popen(full.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int st = ::pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("smlc_cli_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    fs::create_directory_symlink(fs::path(SMLC_SOURCE_DIR) / "scenarios", dir_ / "scenarios");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+  const std::string example_ = "scenarios/examples/vcm_60hz_pd_vs_smlc.toml";
+};
+
+TEST_F(Cli, ValidatePrintsOkAndTheResolvedConfiguration) {
+  const Result r = sh("smlc validate " + example_, dir_);
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(r.out.substr(0, 3), "ok\n");
+  EXPECT_NE(r.out.find("[controllers.smlc]"), std::string::npos);
+}
+
+TEST_F(Cli, InvalidInputExits2WithEveryProblemAndWritesNothing) {
+  const Result r =
+      sh("smlc run " + example_ +
+             " --out out/bad --set controllers.smlc.N=4000 --set sensor.noise_std_um=-1",
+         dir_);
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("smlc run: 2 problems in " + example_ + ", nothing written:"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("--set: controllers.smlc.N = 4000: must be <= T/dt"), std::string::npos);
+  EXPECT_NE(r.out.find("--set: sensor.noise_std_um = -1: must be >= 0 um"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+  const Result missing = sh("smlc validate nothing.toml", dir_);
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.out.find("nothing.toml: no such file"), std::string::npos) << missing.out;
+}
+
+TEST_F(Cli, ADivergingRunEndsWithTheClearMessageAndExit0) {
+  const Result r = sh("smlc run " + example_ +
+                          " --out out/div --no-plots --set controllers.smlc.N=100 --set "
+                          "controllers.smlc.KL=2.0 --set controllers.smlc.sp_over_h=0.0 --set "
+                          "duration_periods=40",
+                      dir_);
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("smlc run: warning: controllers.smlc: predicted to diverge"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("smlc run: controllers.smlc diverged at t = "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("its trace stops there, the other controllers went on"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir_ / "out/div/summary.json"));
+}
+
+TEST_F(Cli, RunTwiceGivesTheSameBytes) {
+  const std::string args = " --no-plots --set duration_periods=4 --set sensor.noise_std_um=0.05";
+  ASSERT_EQ(sh("smlc run " + example_ + " --out a" + args, dir_).code, 0);
+  ASSERT_EQ(sh("smlc run " + example_ + " --out b" + args, dir_).code, 0);
+  for (const char* f : {"summary.json", "timeseries.csv", "psd.csv", "vcm_60hz_pd_vs_smlc.mat"}) {
+    EXPECT_EQ(smlc::io::read_text_file(dir_ / "a" / f), smlc::io::read_text_file(dir_ / "b" / f))
+        << f;
+  }
+  // The resolved configuration reruns to the same bytes.
+  ASSERT_EQ(sh("smlc run a/summary.json --out c --no-plots", dir_).code, 0);
+  for (const char* f : {"summary.json", "timeseries.csv", "vcm_60hz_pd_vs_smlc.mat"}) {
+    EXPECT_EQ(smlc::io::read_text_file(dir_ / "a" / f), smlc::io::read_text_file(dir_ / "c" / f))
+        << f;
+  }
+}
+
+TEST_F(Cli, SweepTableDoesNotDependOnJobs) {
+  const std::string grid =
+      " --vary controllers.smlc.N=10:25:2 --vary controllers.smlc.KL=0.02:0.1:2:log --no-plot "
+      "--set duration_periods=6";
+  const Result one = sh("smlc sweep " + example_ + grid + " --jobs 1 --out s1", dir_);
+  const Result two = sh("smlc sweep " + example_ + grid + " --jobs 2 --out s2", dir_);
+  ASSERT_EQ(one.code, 0) << one.out;
+  ASSERT_EQ(two.code, 0) << two.out;
+  const std::string t1 = smlc::io::read_text_file(dir_ / "s1/sweep.csv");
+  EXPECT_EQ(t1, smlc::io::read_text_file(dir_ / "s2/sweep.csv"));
+  EXPECT_EQ(std::count(t1.begin(), t1.end(), '\n'), 5);  // header + 4 runs
+  const Result bad = sh("smlc sweep " + example_ + " --vary controllers.smlc.NN=1:2:2", dir_);
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.out.find("--vary \"controllers.smlc.NN=1:2:2\": unknown key (did you mean "
+                         "controllers.smlc.N?)"),
+            std::string::npos)
+      << bad.out;
+}
+
+TEST_F(Cli, EveryCommandHasHelpWithAnExample) {
+  for (const char* c : {"run", "validate", "sweep", "margins"}) {
+    const Result r = sh(std::string("smlc ") + c + " --help", dir_);
+    EXPECT_EQ(r.code, 0) << c;
+    EXPECT_NE(r.out.find("Example: smlc " + std::string(c)), std::string::npos) << r.out;
+  }
+}
+
+TEST_F(Cli, ExamplesInDocsRun) {
+  const std::string doc = smlc::io::read_text_file(fs::path(SMLC_SOURCE_DIR) / "docs/scenario.md") +
+                          smlc::io::read_text_file(fs::path(SMLC_SOURCE_DIR) / "docs/results.md");
+  std::istringstream in(doc);
+  std::string line;
+  bool inside = false;
+  int ran = 0;
+  while (std::getline(in, line)) {
+    if (line == "```sh") {
+      inside = true;
+      continue;
+    }
+    if (line == "```") {
+      inside = false;
+      continue;
+    }
+    if (!inside || line.empty()) continue;
+    int expected = 0;
+    if (const auto pos = line.find("# exit "); pos != std::string::npos) {
+      expected = std::stoi(line.substr(pos + 7));
+      line = line.substr(0, pos);
+    }
+    const Result r = sh(line, dir_);
+    EXPECT_EQ(r.code, expected) << line << "\n" << r.out;
+    ++ran;
+  }
+  EXPECT_GE(ran, 11);
+}
+
+}  // namespace
