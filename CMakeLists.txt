@@ -25,6 +25,11 @@ include(SmlcDependencies)
 add_library(smlc_warnings INTERFACE)
 target_compile_options(smlc_warnings INTERFACE -Wall -Wextra -Wpedantic -ffp-contract=off
                        $<$<BOOL:${SMLC_WERROR}>:-Werror> $<$<BOOL:${SMLC_NATIVE}>:-march=native>)
+# GCC 12 reports false -Wrestrict / -Warray-bounds errors inside libstdc++'s std::string at -O2/-O3
+# (GCC bug 105329, 105651): keep them as warnings only, for that compiler only.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(smlc_warnings INTERFACE -Wno-error=restrict)
+endif()
 if(SMLC_SANITIZE)
   target_compile_options(smlc_warnings INTERFACE -fsanitize=address,undefined
                          -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
