@@ -95,6 +95,15 @@ void run_bode(const BodeOptions& o) {
     const std::filesystem::path tmp =
         std::filesystem::temp_directory_path() /
         ("smlc-bode-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".csv");
+    const std::filesystem::path pts = tmp.string() + ".points.csv";
+    struct Cleanup {  // the temporary CSVs go whether the plot succeeds or throws
+      std::filesystem::path a, b;
+      ~Cleanup() {
+        std::error_code ec;
+        std::filesystem::remove(a, ec);
+        std::filesystem::remove(b, ec);
+      }
+    } cleanup{tmp, pts};
     io::write_file_atomic(tmp, bode_csv(fd, gd, phd));
     std::string title = o.plant;
     if (o.plant == "vcm") {
@@ -110,22 +119,11 @@ void run_bode(const BodeOptions& o) {
       args.push_back(fmt17(nyquist_hz));
     }
     if (!o.freq_hz.empty()) {
-      const std::filesystem::path pts = tmp.string() + ".points.csv";
       io::write_file_atomic(pts, csv);
       args.push_back("--points");
       args.push_back(pts.string());
     }
-    try {
-      io::run_plot_script("plot_bode.py", args, o.plot);
-    } catch (...) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      std::filesystem::remove(tmp.string() + ".points.csv", ec);
-      throw;
-    }
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    std::filesystem::remove(tmp.string() + ".points.csv", ec);
+    io::run_plot_script("plot_bode.py", args, o.plot);
   }
 }
 
