@@ -132,10 +132,12 @@ TEST(ConvergencePaper, PredictedFactorMatchesSimulatedDecay) {
     const auto& e = res.controllers[1].trace.e_um;
     const double meas =
         measured_factor(e, pred.exact.window_samples, pred.exact.window_periods, c.windows);
-    RecordProperty("N" + std::to_string(c.s.n) + "_g" + std::to_string(c.s.natural_gain) + "_sp" +
-                       std::to_string(c.s.sp_over_h) + "_lead" + std::to_string(c.s.lead),
-                   "predicted " + std::to_string(pred.exact.factor_per_period) + " simulated " +
-                       std::to_string(meas));
+    char key[96], value[96];
+    std::snprintf(key, sizeof key, "N%d_g%g_sp%g_lead%d", c.s.n, c.s.natural_gain, c.s.sp_over_h,
+                  c.s.lead);
+    std::snprintf(value, sizeof value, "predicted %.6f simulated %.6f",
+                  pred.exact.factor_per_period, meas);
+    RecordProperty(key, value);
     std::printf("N = %d, K_L h/K = %g, sp/h = %g, lead = %d: predicted %.5f, simulated %.5f\n",
                 c.s.n, c.s.natural_gain, c.s.sp_over_h, c.s.lead, pred.exact.factor_per_period,
                 meas);
