@@ -235,20 +235,32 @@ def plot_fig7(d):
                        f"{1e3 * dist['input_noise_std_a']:g} mA, sigma_y = "
                        f"{sensor['noise_std_um']:g} um), PD dotted, SMLC solid")
     save(fig, os.path.join(folder, "error.png"))
-    rep = load_csv(os.path.join(folder, "repeatable.csv"))
+    rp = load_csv(os.path.join(folder, "repetitive.csv"))
     fig, ax = plt.subplots(figsize=(8, 4))
-    ax.semilogy(rep["t_end_s"], rep["pd_noise_um"], label="PD, with noise", **PD_STYLE)
-    ax.semilogy(rep["t_end_s"], rep["smlc_noise_um"], color="tab:blue", marker="o",
-                markersize=3, label="SMLC, with noise")
-    ax.semilogy(rep["t_end_s"], rep["smlc_no_noise_um"], color="tab:blue", linestyle="--",
-                marker="s", markersize=3, label="SMLC, without noise")
-    ax.set_xlabel("time (s), end of each 3-period window")
-    ax.set_ylabel("repeatable error (um RMS)")
-    ax.set_title("Fig. 7: repeatable error (projection on the disturbance harmonics)")
+    ax.semilogy(rp["period"], 100 * rp["repetitive_noise_over_pd"], color="tab:blue",
+                marker="o", markersize=4, label="SMLC with noise: (noise run) - (noise alone)")
+    ax.semilogy(rp["period"], 100 * rp["repetitive_no_noise_over_pd"], color="tab:orange",
+                linestyle="--", marker="x", markersize=4, label="SMLC without noise")
+    ax.axhline(100, label="PD", **PD_STYLE)
+    ax.axhline(1, color="gray", linewidth=0.6, linestyle="--", label="1 % of PD")
+    ax.set_xlabel("learning period")
+    ax.set_ylabel("repetitive error, % of PD's RMS")
+    ax.set_title("Fig. 7: the repetitive convergence with noise is that without noise")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    save(fig, os.path.join(folder, "repeatable.png"))
+    save(fig, os.path.join(folder, "repetitive.png"))
+    fig, ax = plt.subplots(figsize=(8, 4))
+    period_rms_axes(ax, run["controllers"])
+    clean = next(r for r in summary["runs"] if r["name"] == "no_noise")
+    rms = np.array(clean["controllers"]["smlc"]["metrics"]["period_rms_um"], dtype=float)
+    ax.semilogy(np.arange(1, rms.size + 1), rms, color="tab:blue", linestyle="--",
+                linewidth=0.8, label="SMLC without noise")
+    ax.set_ylabel("RMS error per period (um)")
+    ax.set_title("Fig. 7: per-period RMS error with noise (the noise floor dominates)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    save(fig, os.path.join(folder, "period_rms.png"))
 
 
 # ------------------------------------------------------------------------- Fig. 8

@@ -60,31 +60,28 @@ double harmonic(const scenario::ControllerOutcome& c, double f_hz) {
 double db(double ratio) { return 20 * std::log10(ratio); }
 bool converges(const LearnerFacts& f) { return f.status == "ok" && f.factor < 1; }
 
-// Repeatable error per repeat window: RMS of the bias and the disturbance harmonics by
-// projection, from the (decimated) recorded trace.
-std::vector<double> repeatable_per_window(const RunResult& r, const std::string& name) {
-  const auto& sim = r.output.sim;
-  const sim::ControllerResult* c = nullptr;
-  for (const auto& x : sim.controllers) {
-    if (x.name == name) c = &x;
+const std::vector<double>& trace_e(const RunResult& r, const std::string& name) {
+  for (const auto& x : r.output.sim.controllers) {
+    if (x.name == name) return x.trace.e_um;
   }
-  if (!c) throw std::invalid_argument(r.name + ": no trace of " + name);
-  const scenario::Scenario& s = r.output.scenario;
-  const double fs = s.sample_rate_hz / static_cast<double>(sim.decimation);
-  const analysis::RecordGeometry g = analysis::record_geometry(fs, s.period_s());
-  const std::vector<double> hz = s.harmonic_frequencies_hz();
+  throw std::invalid_argument(r.name + ": no trace of " + name);
+}
+
+// Per learning period RMS of x (recorded every `dec` ticks).
+std::vector<double> per_period_rms(const std::vector<double>& x, const scenario::Scenario& s,
+                                   std::int64_t dec) {
   std::vector<double> out;
-  const auto n = static_cast<std::int64_t>(c->trace.e_um.size());
-  for (std::int64_t w = 0; (w + 1) * g.window_samples <= n; ++w) {
-    const analysis::SampleRange range{w * g.window_samples, (w + 1) * g.window_samples};
-    const double bias = analysis::harmonic_amplitude(c->trace.e_um, range, g, 0.0);
-    double sum = bias * bias;
-    for (double f : hz) {
-      if (f == 0) continue;
-      const double a = analysis::harmonic_amplitude(c->trace.e_um, range, g, f);
-      sum += 0.5 * a * a;
-    }
-    out.push_back(std::sqrt(sum));
+  const auto n = static_cast<std::int64_t>(x.size());
+  for (std::int64_t j = 0;; ++j) {
+    const std::int64_t i0 =
+        (sim::period_start_tick(s.sample_rate_hz, s.period_s(), j) + dec - 1) / dec;
+    const std::int64_t i1 =
+        (sim::period_start_tick(s.sample_rate_hz, s.period_s(), j + 1) + dec - 1) / dec;
+    if (i1 > n || i1 <= i0) break;
+    double sq = 0;
+    for (std::int64_t i = i0; i < i1; ++i)
+      sq += x[static_cast<std::size_t>(i)] * x[static_cast<std::size_t>(i)];
+    out.push_back(std::sqrt(sq / static_cast<double>(i1 - i0)));
   }
   return out;
 }
@@ -160,20 +157,10 @@ PdCopeAssessment assess_pd_cannot_cope(const ScenarioResult& fig5) {
       a.best_smlc = c.name;
     }
   }
-  const scenario::Scenario& s = r.output.scenario;
-  for (const auto& c : s.controllers) {
-    if (c.name != "pd") continue;
-    const StateSpace plant = scenario::loop_plant(s);
-    const StabilityMargins m =
-        analysis::loop_margins(plant, scenario::linear_part(c), s.sensor.delay_samples);
-    a.pd_crossover_hz = m.crossover_hz;
-    a.pd_crossings = static_cast<int>(m.crossings_hz.size());
-    const StateSpace loop = analysis::loop_system(
-        plant, scenario::linear_part(c), s.sensor.delay_samples, analysis::Response::kLoop);
-    Vector f(1);
-    f[0] = m.crossover_hz;
-    const auto l = frequency_response(loop, f)[0];
-    a.pd_phase_margin_deg = 180.0 + std::arg(l) * 180.0 / std::numbers::pi;
+  if (r.pd_margins) {
+    a.pd_crossover_hz = r.pd_margins->crossover_hz;
+    a.pd_crossings = static_cast<int>(r.pd_margins->crossings_hz.size());
+    a.pd_phase_margin_deg = r.pd_first_crossing_phase_margin_deg;
   }
   return a;
 }
@@ -301,22 +288,38 @@ NoiseAssessment assess_noise(const ScenarioResult& fig7) {
   NoiseAssessment a;
   const RunResult& noisy = run_named(fig7, "noise");
   const RunResult& clean = run_named(fig7, "no_noise");
+  const RunResult& only = run_named(fig7, "noise_only");
   a.input_noise_std_a = noisy.output.scenario.disturbance.input_noise_std_a;
   a.measurement_noise_std_um = noisy.output.scenario.sensor.noise_std_um;
-  a.smlc_rep_noise_um = repeatable_per_window(noisy, "smlc");
-  a.smlc_rep_clean_um = repeatable_per_window(clean, "smlc");
-  a.pd_rep_noise_um = repeatable_per_window(noisy, "pd");
-  double pd_rep = 0;
-  for (double v : a.pd_rep_noise_um) pd_rep += v;
-  pd_rep /= static_cast<double>(std::max<std::size_t>(a.pd_rep_noise_um.size(), 1));
-  a.windows_to_10pct_noise = first_staying_below(a.smlc_rep_noise_um, 0.1 * pd_rep);
-  a.windows_to_10pct_clean = first_staying_below(a.smlc_rep_clean_um, 0.1 * pd_rep);
-  const double f0 = noisy.output.scenario.disturbance.f0_hz;
-  a.steady_60hz_noise_db = db(harmonic(ctl(noisy, "smlc"), f0) / harmonic(ctl(noisy, "pd"), f0));
-  a.steady_60hz_clean_db = db(harmonic(ctl(clean, "smlc"), f0) / harmonic(ctl(clean, "pd"), f0));
-  a.nrpe_3sigma_pd_um = ctl(noisy, "pd").metrics.nrpe_3sigma_um.value_or(std::nan(""));
-  a.nrpe_3sigma_smlc_um = ctl(noisy, "smlc").metrics.nrpe_3sigma_um.value_or(std::nan(""));
-  a.pd_u_rms_a = ctl(noisy, "pd").metrics.u_rms_a.value_or(std::nan(""));
+  const auto& en = trace_e(noisy, "smlc");
+  const auto& eo = trace_e(only, "smlc");
+  const auto& ec = trace_e(clean, "smlc");
+  const std::size_t n = std::min({en.size(), eo.size(), ec.size()});
+  std::vector<double> rep(n);
+  double worst = 0, scale = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    rep[i] = en[i] - eo[i];
+    worst = std::max(worst, std::abs(rep[i] - ec[i]));
+    scale = std::max(scale, std::abs(ec[i]));
+  }
+  a.superposition_error = worst / scale;
+  const double pd = pd_steady(clean);
+  const std::int64_t dec = noisy.output.sim.decimation;
+  a.repetitive_noise = per_period_rms(rep, noisy.output.scenario, dec);
+  a.repetitive_clean =
+      per_period_rms(std::vector<double>(ec.begin(), ec.begin() + static_cast<std::ptrdiff_t>(n)),
+                     clean.output.scenario, dec);
+  for (double& v : a.repetitive_noise) v /= pd;
+  for (double& v : a.repetitive_clean) v /= pd;
+  a.periods_to_1pct_noise = first_staying_below(a.repetitive_noise, 0.01);
+  a.periods_to_1pct_clean = first_staying_below(a.repetitive_clean, 0.01);
+  const auto& pdn = ctl(noisy, "pd").metrics;
+  const auto& smn = ctl(noisy, "smlc").metrics;
+  a.total_rms_pd_um = pdn.steady_rms_um.value_or(std::nan(""));
+  a.total_rms_smlc_um = smn.steady_rms_um.value_or(std::nan(""));
+  a.nrpe_3sigma_pd_um = pdn.nrpe_3sigma_um.value_or(std::nan(""));
+  a.nrpe_3sigma_smlc_um = smn.nrpe_3sigma_um.value_or(std::nan(""));
+  a.pd_u_rms_a = pdn.u_rms_a.value_or(std::nan(""));
   return a;
 }
 
@@ -324,27 +327,27 @@ Claim claim_noise(const NoiseAssessment& a) {
   Claim c;
   c.claim = "robust to white noise, convergence not degraded";
   c.scenario = "fig7";
-  const auto win = [](const std::optional<int>& w) {
-    return w ? "window " + std::to_string(*w) : std::string("never");
-  };
   c.measured = "sigma_u = " + g3(1e3 * a.input_noise_std_a) +
                " mA, sigma_y = " + g3(a.measurement_noise_std_um) +
-               " um: smlc's repeatable error falls below 10 % of PD's from " +
-               win(a.windows_to_10pct_noise) + " with noise and " + win(a.windows_to_10pct_clean) +
-               " without (3-period windows); 60 Hz " + f1(a.steady_60hz_noise_db) + " dB vs " +
-               f1(a.steady_60hz_clean_db) + " dB without noise; NRPE 3 sigma " +
-               g3(a.nrpe_3sigma_smlc_um) + " um vs PD " + g3(a.nrpe_3sigma_pd_um) +
-               " um; PD current " + g3(a.pd_u_rms_a) + " A RMS";
-  const bool same_speed = a.windows_to_10pct_noise && a.windows_to_10pct_clean &&
-                          std::abs(*a.windows_to_10pct_noise - *a.windows_to_10pct_clean) <= 1;
-  const bool removed = a.steady_60hz_noise_db <= -20;
-  c.verdict = same_speed && removed ? Verdict::kHolds : Verdict::kDoesNotHold;
+               " um: smlc's repetitive error (run with noise minus noise alone) stays below 1 % "
+               "of PD's from " +
+               periods(a.periods_to_1pct_noise) + ", without noise from " +
+               periods(a.periods_to_1pct_clean) + " (the two differ by " +
+               g3(a.superposition_error) + " of the error's peak); total steady RMS with noise " +
+               g3(a.total_rms_smlc_um) + " um vs PD " + g3(a.total_rms_pd_um) +
+               " um; NRPE 3 sigma " + g3(a.nrpe_3sigma_smlc_um) + " um vs PD " +
+               g3(a.nrpe_3sigma_pd_um) + " um; PD current " + g3(a.pd_u_rms_a) + " A RMS";
+  // Superposition to 1e-9 of the peak (rounding of two runs ~1e-15; a margin for long runs).
+  const bool same = a.superposition_error < 1e-9 && a.periods_to_1pct_noise &&
+                    a.periods_to_1pct_clean && *a.periods_to_1pct_noise == *a.periods_to_1pct_clean;
+  c.verdict = same ? Verdict::kHolds : Verdict::kDoesNotHold;
   c.why =
-      "The learning law integrates s over many periods: the noise averages out of the "
-      "coefficients and the repeatable error converges as without noise, down to the noise "
-      "floor; the non-repeatable error is amplified by " +
+      "With Q = 0 the SMLC loop is linear (the learning law is linear in s), so the noise "
+      "adds its own response and leaves the repetitive convergence exactly as without "
+      "noise; the price is in the non-repeatable error (+" +
       pct(a.nrpe_3sigma_smlc_um / a.nrpe_3sigma_pd_um - 1) +
-      " and the PD current is far beyond a real VCM's.";
+      ": the coefficients pick up noise) and a noise floor that hides the repetitive error "
+      "in the total, and the PD current is far beyond a real VCM's.";
   return c;
 }
 
@@ -421,19 +424,23 @@ DegradeAssessment assess_degrade(const ScenarioResult& fig13) {
     return x.io_delay_samples != y.io_delay_samples ? x.io_delay_samples < y.io_delay_samples
                                                     : x.f0_hz < y.f0_hz;
   });
-  const auto increasing = [&](int delay) {
-    double prev = -1;
+  // Strictly increasing last-period ratio with f0, and every higher f0 worse than the lowest.
+  const auto increasing = [&](int delay, bool strict) {
+    double prev = -1, lowest = -1;
     int n = 0;
     for (const DegradeRow& r : a.rows) {
       if (r.io_delay_samples != delay) continue;
-      if (!(r.paper.last_ratio > prev)) return false;
+      if (n == 0) lowest = r.paper.last_ratio;
+      if (strict && !(r.paper.last_ratio > prev)) return false;
+      if (n > 0 && !(r.paper.last_ratio > lowest)) return false;
       prev = r.paper.last_ratio;
       ++n;
     }
     return n >= 2;
   };
-  a.degrades_no_delay = increasing(0);
-  a.degrades_with_delay = increasing(1);
+  a.degrades_no_delay = increasing(0, true);
+  a.degrades_with_delay = increasing(1, true);
+  a.lowest_best_with_delay = increasing(1, false);
   return a;
 }
 

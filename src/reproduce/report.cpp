@@ -63,16 +63,12 @@ std::string controller_table(const RunResult& r) {
 }
 
 std::string margins_line(const RunResult& r) {
-  const scenario::Scenario& s = r.output.scenario;
-  for (const auto& c : s.controllers) {
-    if (c.name != "pd") continue;
-    const StabilityMargins m = analysis::loop_margins(
-        scenario::loop_plant(s), scenario::linear_part(c), s.sensor.delay_samples);
-    return "PD loop at " + g4(s.sample_rate_hz) + " Hz: " + analysis::describe_margins(m) + " (" +
-           std::to_string(m.crossings_hz.size()) +
-           " 0 dB crossings; the margins are the minimum over all of them).";
-  }
-  return "";
+  if (!r.pd_margins) return "";
+  const StabilityMargins& m = *r.pd_margins;
+  return "PD loop at " + g4(r.output.scenario.sample_rate_hz) +
+         " Hz: " + analysis::describe_margins(m) + " (minimum over all " +
+         std::to_string(m.crossings_hz.size()) + " 0 dB crossings); phase margin " +
+         g4(r.pd_first_crossing_phase_margin_deg) + " deg at the first crossing.";
 }
 
 std::string section_runs(const ScenarioResult& s) {
@@ -111,15 +107,13 @@ std::vector<std::pair<std::string, std::string>> plot_tables(
   if (const auto* s = get(results, "fig7")) {
     const NoiseAssessment a = assess_noise(*s);
     std::ostringstream o;
-    o << "window,t_end_s,smlc_noise_um,smlc_no_noise_um,pd_noise_um\n";
-    const double T = s->runs.front().output.scenario.period_s();
-    for (std::size_t i = 0; i < a.smlc_rep_noise_um.size(); ++i) {
-      o << i + 1 << "," << io::shortest(3 * T * static_cast<double>(i + 1)) << ","
-        << io::shortest(a.smlc_rep_noise_um[i]) << ","
-        << (i < a.smlc_rep_clean_um.size() ? io::shortest(a.smlc_rep_clean_um[i]) : "") << ","
-        << (i < a.pd_rep_noise_um.size() ? io::shortest(a.pd_rep_noise_um[i]) : "") << "\n";
+    o << "period,repetitive_noise_over_pd,repetitive_no_noise_over_pd\n";
+    for (std::size_t i = 0; i < std::min(a.repetitive_noise.size(), a.repetitive_clean.size());
+         ++i) {
+      o << i + 1 << "," << io::shortest(a.repetitive_noise[i]) << ","
+        << io::shortest(a.repetitive_clean[i]) << "\n";
     }
-    out.emplace_back("fig7/repeatable.csv", o.str());
+    out.emplace_back("fig7/repetitive.csv", o.str());
   }
   if (const auto* s = get(results, "fig8")) {
     const FrequencyAssessment a = assess_frequency(*s);
@@ -186,10 +180,11 @@ std::string report_markdown(const std::vector<ScenarioResult>& results,
           "(the paper's claim) and the other disturbance harmonics (ours) marked.",
           {"spectrum.png"});
   section("fig7", "Fig. 7: with white noise",
-          "Input noise and measurement noise as stated in the claim; the repeatable error is "
-          "the RMS of the bias and the disturbance harmonics projected over each 3-period "
-          "window (the noise averages out of it), with and without noise.",
-          {"error.png", "repeatable.png"});
+          "Input noise and measurement noise as stated in the claim. With Q = 0 the loop is "
+          "linear, so the repetitive part of the error with noise is the run with noise minus "
+          "the run with the same noise alone (same seed); it is compared with the run without "
+          "noise.",
+          {"error.png", "repetitive.png", "period_rms.png"});
   section("fig8", "Fig. 8: convergence against disturbance frequency at 1 kHz",
           "Per-period RMS relative to PD's for each fundamental: one fixed KL (smlc_paper) and "
           "a setting per frequency (smlc).",

@@ -14,6 +14,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "smlc/analysis/loop_response.hpp"
 #include "smlc/io/files.hpp"
 #include "smlc/io/results.hpp"
 #include "smlc/kernel/smlc.hpp"
@@ -223,6 +224,50 @@ void basis_tables(const scenario::Scenario& s, ScenarioResult& out, int points) 
   out.basis_regressor_csv = reg.str();
 }
 
+void predict_run(scenario::RunOutput& output) {
+  const scenario::Scenario& s = output.scenario;
+  for (std::size_t i = 0; i < s.controllers.size() && i < output.controllers.size(); ++i) {
+    const scenario::ControllerConfig& c = s.controllers[i];
+    if (!c.learning) continue;
+    scenario::ControllerOutcome& o = output.controllers[i];
+    try {
+      analysis::ConvergenceInputs in = scenario::convergence_inputs(s, c);
+      in.frequency_grid_points = 2000;
+      o.convergence = analysis::analyze_convergence(in);
+      const analysis::ConvergenceReport& r = *o.convergence;
+      if (r.verdict == analysis::Verdict::kDiverges ||
+          r.verdict == analysis::Verdict::kFeedbackUnstable) {
+        std::ostringstream w;
+        w << "controllers." << c.name << ": predicted to diverge: convergence factor "
+          << r.exact.factor_per_period
+          << " per period (Q = 0, unquantised linearisation), phase limit "
+          << r.frequency.phase_limit_hz << " Hz";
+        for (const auto& h : r.hints) w << "; " << h;
+        output.warnings.push_back(w.str());
+      }
+    } catch (const std::exception& e) {
+      o.convergence_error = e.what();
+      output.warnings.push_back("controllers." + c.name +
+                                ": convergence analysis not available: " + e.what());
+    }
+  }
+}
+
+void pd_loop_margins(const scenario::Scenario& s, RunResult& r) {
+  for (const auto& c : s.controllers) {
+    if (c.name != "pd") continue;
+    const StateSpace plant = scenario::loop_plant(s);
+    const PidConfig pid = scenario::linear_part(c);
+    const StateSpace loop =
+        analysis::loop_system(plant, pid, s.sensor.delay_samples, analysis::Response::kLoop);
+    r.pd_margins = stability_margins(loop, 0.0, 0.999 * 0.5 * s.sample_rate_hz, 4000);
+    Vector f(1);
+    f[0] = r.pd_margins->crossover_hz;
+    const std::complex<double> l = frequency_response(loop, f)[0];
+    r.pd_first_crossing_phase_margin_deg = 180.0 + std::arg(l) * 180.0 / std::numbers::pi;
+  }
+}
+
 namespace {
 
 struct Job {
@@ -252,7 +297,11 @@ RunResult execute(const Job& job, const RunDefinition& def) {
   RunResult r;
   r.name = def.name;
   r.overrides = def.overrides;
-  r.output = scenario::run_scenario(job.resolved);
+  scenario::RunOptions o;
+  o.analyze = false;  // predict_run: the same analysis with a coarser (refined) phase scan
+  r.output = scenario::run_scenario(job.resolved, o);
+  predict_run(r.output);
+  pd_loop_margins(job.resolved, r);
   return r;
 }
 
@@ -384,6 +433,7 @@ std::vector<ScenarioResult> run_paper_scenarios(const ReproduceOptions& options)
     RunResult copy = results[jobs[b].scenario].runs[jobs[b].run];
     copy.output.scenario = jobs[a].resolved;
     results[jobs[a].scenario].runs[jobs[a].run] = std::move(copy);
+    results[jobs[a].scenario].reused_from = results[jobs[b].scenario].id;
     if (options.progress) {
       options.progress(results[jobs[a].scenario].id + " (reuses fig5's run)", 0.0);
     }
@@ -427,8 +477,16 @@ void write_scenario_results(const ScenarioResult& s, const fs::path& dir) {
   }
   if (!s.has_runs) {
     const RunResult& r = s.runs.front();
-    io::write_file_atomic(folder / "summary.json", io::summary_json(r.output));
-    io::write_file_atomic(folder / "timeseries.csv", io::timeseries_csv(r.output));
+    if (s.reused_from.empty()) {
+      io::write_file_atomic(folder / "summary.json", io::summary_json(r.output));
+      io::write_file_atomic(folder / "timeseries.csv", io::timeseries_csv(r.output));
+    } else {
+      ojson j = ojson::parse(io::summary_json(r.output));
+      j["timeseries_csv"] = "../" + s.reused_from + "/timeseries.csv";
+      j["note"] =
+          "the same run as " + s.reused_from + " (configurations equal apart from the name)";
+      io::write_file_atomic(folder / "summary.json", j.dump(2) + "\n");
+    }
     io::write_file_atomic(folder / "psd.csv", io::psd_csv(r.output));
     return;
   }

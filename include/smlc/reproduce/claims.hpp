@@ -80,13 +80,16 @@ struct SpectrumAssessment {
 /// Fig. 7: "robust to white noise, convergence not degraded".
 struct NoiseAssessment {
   double input_noise_std_a = 0, measurement_noise_std_um = 0;
-  /// Repeatable error (RMS of the bias and the disturbance harmonics, by projection over each
-  /// repeat window of 3 periods), window 1 first, of smlc with and without noise and of PD.
-  std::vector<double> smlc_rep_noise_um, smlc_rep_clean_um, pd_rep_noise_um;
-  std::optional<int> windows_to_10pct_noise, windows_to_10pct_clean;
-  double steady_60hz_noise_db = 0, steady_60hz_clean_db = 0;  ///< smlc vs PD, dB
-  double nrpe_3sigma_pd_um = 0, nrpe_3sigma_smlc_um = 0;      ///< with noise
-  double pd_u_rms_a = 0;                                      ///< control effort
+  /// Superposition check (Q = 0: the loop is linear): max |e_noise - e_noise_only - e_clean|
+  /// over max |e_clean|, on the recorded traces of smlc.
+  double superposition_error = 0;
+  /// Per-period RMS (recorded samples) of smlc's repetitive error with noise (e_noise -
+  /// e_noise_only) and without noise, over PD's steady RMS without noise; period 1 first.
+  std::vector<double> repetitive_noise, repetitive_clean;
+  std::optional<int> periods_to_1pct_noise, periods_to_1pct_clean;
+  double total_rms_pd_um = 0, total_rms_smlc_um = 0;      ///< steady RMS with noise
+  double nrpe_3sigma_pd_um = 0, nrpe_3sigma_smlc_um = 0;  ///< with noise
+  double pd_u_rms_a = 0;                                  ///< control effort with noise
 };
 [[nodiscard]] NoiseAssessment assess_noise(const ScenarioResult& fig7);
 [[nodiscard]] Claim claim_noise(const NoiseAssessment& a);
@@ -118,6 +121,7 @@ struct DegradeAssessment {
   std::vector<DegradeRow> rows;
   /// Per I/O delay, the last-period ratio to PD increases with f0.
   bool degrades_no_delay = false, degrades_with_delay = false;
+  bool lowest_best_with_delay = false;  ///< with the delay, every higher f0 is worse than 1 Hz
 };
 [[nodiscard]] DegradeAssessment assess_degrade(const ScenarioResult& fig13);
 [[nodiscard]] Claim claim_degrade(const DegradeAssessment& a);

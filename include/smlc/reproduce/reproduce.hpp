@@ -59,7 +59,19 @@ struct RunResult {
   scenario::RunOutput output;
   /// Set when the run needs allow_undersampled_basis: what validation says without it.
   std::optional<std::string> refused_without_allow;
+  /// Margins of the `pd` baseline's loop (stability_margins: minimum over all 0 dB crossings)
+  /// and the phase margin at its first (lowest) crossing, deg.
+  std::optional<StabilityMargins> pd_margins;
+  double pd_first_crossing_phase_margin_deg = 0;
 };
+
+/// The convergence prediction of every learning controller of a run (analyze_convergence with
+/// a 2000-point phase scan, refined by root finding as with the default grid), stored in
+/// `output.controllers[i].convergence`, with a warning per predicted divergence.
+void predict_run(scenario::RunOutput& output);
+
+/// The PD baseline's margins (see RunResult); nullopt without a controller named `pd`.
+void pd_loop_margins(const scenario::Scenario& s, RunResult& r);
 
 /// The outcome of one paper scenario.
 struct ScenarioResult {
@@ -69,6 +81,9 @@ struct ScenarioResult {
   std::vector<RunResult> runs;
   std::vector<std::string> warnings;  ///< load warnings and predicted divergences
   double wall_s = 0;                  ///< summed over the runs (thread time)
+  /// Set when the runs are another scenario's (fig6 reuses fig5's): its traces are not
+  /// written again (DIR/<id>/summary.json names the folder that holds them).
+  std::string reused_from;
   /// fig2to4: the basis tables (CSV text) instead of a simulation.
   std::string basis_shape_csv, basis_approx_csv, basis_kernel_csv, basis_regressor_csv;
 };
