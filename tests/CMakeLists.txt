@@ -11,6 +11,7 @@ function(smlc_test_folder folder)
   target_link_libraries(${target} PRIVATE smlc_lib smlc_warnings GTest::gtest GTest::gtest_main
                         nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(${target} smlc_cli)  # the CLI tests run the built tool
   target_compile_definitions(${target} PRIVATE
     SMLC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SMLC_BINARY_DIR="${PROJECT_BINARY_DIR}"
     SMLC_CLI="$<TARGET_FILE:smlc_cli>")
