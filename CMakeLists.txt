@@ -25,10 +25,11 @@ include(SmlcDependencies)
 add_library(smlc_warnings INTERFACE)
 target_compile_options(smlc_warnings INTERFACE -Wall -Wextra -Wpedantic -ffp-contract=off
                        $<$<BOOL:${SMLC_WERROR}>:-Werror> $<$<BOOL:${SMLC_NATIVE}>:-march=native>)
-# GCC 12 reports false -Wrestrict / -Warray-bounds errors inside libstdc++'s std::string at -O2/-O3
-# (GCC bug 105329, 105651): keep them as warnings only, for that compiler only.
+# GCC 12 reports false -Wrestrict errors inside libstdc++'s std::string (GCC bug 105329) and false
+# -Warray-bounds errors on loops bounded by a run-time count it cannot relate to the array size
+# (GCC bug 105762) at -O2/-O3: keep those two as warnings, for that compiler only.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  target_compile_options(smlc_warnings INTERFACE -Wno-error=restrict)
+  target_compile_options(smlc_warnings INTERFACE -Wno-error=restrict -Wno-error=array-bounds)
 endif()
 if(SMLC_SANITIZE)
   target_compile_options(smlc_warnings INTERFACE -fsanitize=address,undefined
