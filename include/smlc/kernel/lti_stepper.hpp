@@ -130,9 +130,13 @@ class DiscreteLtiStepper {
   static constexpr int kRuntime = -1;                                // N for the run-time tree
 
   // Calls f.template operator()<N>() with N = n_ for 0 <= n_ <= kUnrolled, else N = kRuntime.
+  // When every size is unrolled (MaxStates <= 16) the last size takes the rest (init() keeps
+  // n_ <= MaxStates), so no run-time path is compiled (GCC cannot see that bound there).
   template <int N = 0, typename F>
   auto dispatch(F&& f) const noexcept {
-    if constexpr (N > kUnrolled) {
+    if constexpr (N == kUnrolled && kUnrolled == MaxStates) {
+      return f.template operator()<N>();
+    } else if constexpr (N > kUnrolled) {
       return f.template operator()<kRuntime>();
     } else {
       if (n_ == N) return f.template operator()<N>();
