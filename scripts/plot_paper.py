@@ -214,6 +214,8 @@ def plot_fig6(d):
                    label=f"{f0:g} Hz (paper's claim)" if h == 1 else
                    ("disturbance harmonics" if h == orders[1] else None))
     ax.set_xlim(10, min(f[-1], 10e3))
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(max(lo, -260), hi)
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("PSD of the error (dB re 1 um$^2$/Hz)")
     ax.set_title("Fig. 6: error power spectra after convergence (Welch, last half of the run)")
