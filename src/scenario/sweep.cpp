@@ -20,6 +20,10 @@ std::vector<double> SweepAxis::values() const {
     v.push_back(log ? start * std::pow(stop / start, f) : start + (stop - start) * f);
   }
   if (count > 1) v.back() = stop;  // exact end point
+  const KeySpec* spec = find_key(key);
+  if (spec && spec->type == KeyType::kInt) {
+    for (double& x : v) x = std::round(x);  // an integer key takes whole values
+  }
   return v;
 }
 
