@@ -20,7 +20,8 @@ std::string quote(const std::string& s) {
       q += c;
     }
   }
-  return q + "'";
+  q += '\'';
+  return q;
 }
 
 }  // namespace
@@ -35,10 +36,11 @@ void render_plots(const std::filesystem::path& dir, const std::vector<std::strin
   for (std::size_t i = 0; i < ids.size(); ++i) share[i % share.size()].push_back(ids[i]);
   std::vector<std::string> errors(share.size());
   auto run = [&](std::size_t k) {
-    std::string cmd =
-        "MPLBACKEND=Agg /usr/bin/python3 " + quote(script.string()) + " " + quote(dir.string());
-    for (const auto& id : share[k]) cmd += " " + quote(id);
-    cmd += " 2>&1";
+    // append() rather than operator+ chains: GCC 12 warns falsely (-Wrestrict) on those.
+    std::string cmd = "MPLBACKEND=Agg /usr/bin/python3 ";
+    cmd.append(quote(script.string())).append(" ").append(quote(dir.string()));
+    for (const auto& id : share[k]) cmd.append(" ").append(quote(id));
+    cmd.append(" 2>&1");
     FILE* pipe = ::popen(cmd.c_str(), "r");
     if (!pipe) {
       errors[k] = "cannot start /usr/bin/python3 for plot_paper.py";
