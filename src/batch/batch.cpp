@@ -230,7 +230,7 @@ void run_group(const BatchSpec& spec, const std::array<std::size_t, W>& idx, int
         if (!(ae <= bound && std::abs(u) <= kMax)) {
           ac.running = false;
           res.status = sim::RunStatus::kDiverged;
-          res.diverged_at_s = static_cast<double>(k0 + i) * dt;
+          res.diverged_at_s = static_cast<double>(k0 + i) / fs;  // as sim::simulate: tick / fs
           res.diverged_cause = (ae <= kMax && std::abs(u) <= kMax)
                                    ? sim::DivergenceCause::kBound
                                    : sim::DivergenceCause::kNonFinite;
