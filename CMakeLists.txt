@@ -82,6 +82,8 @@ if(SMLC_BUILD_EXAMPLES)
   add_subdirectory(examples)
 endif()
 
+include(SmlcFaults)  # issue 7: the long-run test (label slow)
+
 # --- Install: headers, libraries, tool, package config (find_package(smlc)).
 install(DIRECTORY include/smlc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS smlc_kernel smlc_lib EXPORT smlcTargets

@@ -21,6 +21,12 @@ int main(int argc, char** argv) {
   smlc::cli::add_faults_command(app);
   try {
     app.parse(argc, argv);
+    // Data on stdout that could not be written (a full device, a closed pipe) is a failure.
+    std::cout.flush();
+    if (!std::cout.good()) {
+      std::cerr << "smlc: failure: cannot write the standard output (device full or closed?)\n";
+      return 1;
+    }
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;

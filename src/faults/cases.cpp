@@ -506,12 +506,17 @@ std::vector<FaultRow> plant_variation() {
         const std::vector<double>& r = b.smlc_stats.rms_um;
         const std::size_t m = r.size();
         const double pd_rms = mean(b.pd_stats.rms_um, m - 10, m);
-        // Simulated: converges when the last 10 periods are below 1 % of the PD and not
-        // growing; diverges when the RMS grows over the last 40 periods (or left the finite
-        // range). A factor close to 1 would need a longer run: its measured rate is reported.
         const double late = mean(r, m - 10, m), earlier = mean(r, m - 50, m - 40);
         const bool finite = std::isfinite(late);
-        const bool sim_converges = finite && late <= kConvergedFraction * pd_rms && late <= earlier;
+        // Simulated: converges when the last 10 periods are below 1 % of the PD and have not
+        // grown by more than 1 % over the 40 periods before (a factor of 1.0003 per period; at
+        // the round-off floor the RMS is stationary); a slow divergence at a factor of 1.007
+        // grows it by 32 %.
+        const bool sim_converges =
+            finite && late <= kConvergedFraction * pd_rms && late <= 1.01 * earlier;
+        // Converged to its residual (the basis cannot represent d1 exactly, nor does round-off
+        // vanish): the RMS is flat, and the factor shows in the prediction only.
+        const bool at_floor = sim_converges && late >= 0.99 * earlier;
         const double measured_rate =
             finite && earlier > 0 ? std::pow(late / earlier, 1.0 / 40) : INFINITY;
         agree += predicted == sim_converges;
@@ -520,7 +525,8 @@ std::vector<FaultRow> plant_variation() {
         pd_worst = std::max(pd_worst, ex.feedback_factor_per_period);
         table += (table.empty() ? "" : "; ") + std::string("res x") + fmt(rf) + " k x" + fmt(gf) +
                  ": predicted " + fmt(ex.factor_per_period, 4) +
-                 (predicted ? " (conv)" : " (div)") + ", simulated " + fmt(measured_rate, 4) +
+                 (predicted ? " (conv)" : " (div)") + ", simulated " +
+                 (at_floor ? "flat at its residual " + fmt(late) + " um" : fmt(measured_rate, 4)) +
                  (sim_converges ? " (conv)" : " (div)");
         row.values["predicted_res" + fmt(rf) + "_k" + fmt(gf)] = ex.factor_per_period;
         row.values["simulated_res" + fmt(rf) + "_k" + fmt(gf)] = measured_rate;
@@ -536,7 +542,8 @@ std::vector<FaultRow> plant_variation() {
                std::to_string(agree) + " of 9";
     row.criterion =
         "the exact convergence factor of the analysis (< 1: converges) agrees with "
-        "the simulation (120 periods: last 10 below 1 % of PD's and not growing) on "
+        "the simulation (120 periods: last 10 below 1 % of PD's and not growing by > 1 % over 40) "
+        "on "
         "every plant";
     row.measured =
         "factor per period, predicted and simulated (RMS ratio^(1/40) over periods "

@@ -104,12 +104,23 @@ std::string read_text_file(const fs::path& path) {
   if (!in) {
     throw std::invalid_argument(path.string() + ": cannot be read: " + std::strerror(errno));
   }
-  std::ostringstream s;
-  s << in.rdbuf();
+  // Bounded: an endless device (/dev/zero) or a huge file is refused instead of exhausting
+  // memory; pipes and regular files under the limit read as before.
+  constexpr std::size_t kMaxBytes = std::size_t{64} << 20;
+  std::string text;
+  std::array<char, 65536> buf{};
+  while (in.read(buf.data(), buf.size()) || in.gcount() > 0) {
+    text.append(buf.data(), static_cast<std::size_t>(in.gcount()));
+    if (text.size() > kMaxBytes) {
+      throw std::invalid_argument(path.string() + ": larger than 64 MiB (" +
+                                  std::to_string(kMaxBytes) +
+                                  " bytes): not a text input smlc reads");
+    }
+  }
   if (in.bad()) {
     throw std::invalid_argument(path.string() + ": read error: " + std::strerror(errno));
   }
-  return s.str();
+  return text;
 }
 
 fs::path data_dir() {

@@ -19,7 +19,7 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view conte
 void ensure_directory(const std::filesystem::path& dir);
 
 /// Reads a whole text file; throws std::invalid_argument naming the path when it does not
-/// exist, is a directory, or cannot be read.
+/// exist, is a directory, cannot be read, or is larger than 64 MiB (an endless device).
 [[nodiscard]] std::string read_text_file(const std::filesystem::path& path);
 
 /// Where smlc's data files (scripts/, scenarios/) are: $SMLC_DATA_DIR, else the source tree
