@@ -10,20 +10,34 @@ if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "The fuzz build needs clang (libFuzzer): configure with "
                       "-DCMAKE_CXX_COMPILER=clang++-14 (Debian packages clang-14, libclang-rt-14-dev)")
 endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+get_filename_component(SMLC_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/.. ABSOLUTE)
+list(APPEND CMAKE_MODULE_PATH ${SMLC_ROOT}/cmake)
+set(SMLC_BUILD_TESTS OFF)
+set(SMLC_BUILD_BENCH OFF)
+include(SmlcDependencies)
 
-# The library, instrumented for the fuzzer's coverage and the sanitizers; nothing else of it.
-set(SMLC_BUILD_TESTS OFF CACHE BOOL "" FORCE)
-set(SMLC_BUILD_BENCH OFF CACHE BOOL "" FORCE)
-set(SMLC_BUILD_EXAMPLES OFF CACHE BOOL "" FORCE)
-# clang warns about other things than GCC: the GCC builds keep -Werror, this one reports only.
-set(SMLC_WERROR OFF CACHE BOOL "" FORCE)
+# The library's sources, instrumented for the fuzzer's coverage and the sanitizers. The batched
+# engine (src/batch: SIMD multiversioning with GCC attributes clang refuses) is not on the
+# paths fuzzed and is left out.
+file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${SMLC_ROOT}/src/*.cpp)
+list(FILTER sources EXCLUDE REGEX "/src/batch/")
 add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
-                    -fno-omit-frame-pointer)
+                    -fno-omit-frame-pointer -ffp-contract=off)
 add_link_options(-fsanitize=address,undefined)
-add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/.. smlc EXCLUDE_FROM_ALL)
+add_library(smlc_fuzz_lib STATIC ${sources})
+target_include_directories(smlc_fuzz_lib PUBLIC ${SMLC_ROOT}/include)
+target_link_libraries(smlc_fuzz_lib PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+                      tomlplusplus::tomlplusplus Spectra::Spectra PkgConfig::MATIO)
+target_compile_definitions(smlc_fuzz_lib PRIVATE SMLC_VERSION="fuzz"
+  SMLC_SOURCE_DIR_FOR_DATA="${SMLC_ROOT}" SMLC_INSTALL_DATA_DIR="${SMLC_ROOT}")
+find_package(Threads REQUIRED)
+target_link_libraries(smlc_fuzz_lib PUBLIC Threads::Threads)
 
 foreach(target scenario learned_state)
   add_executable(fuzz_${target} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${target}.cpp)
-  target_link_libraries(fuzz_${target} PRIVATE smlc_lib)
+  target_link_libraries(fuzz_${target} PRIVATE smlc_fuzz_lib)
   target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
 endforeach()

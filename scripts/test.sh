@@ -15,3 +15,4 @@ cmake --build build-asan -j"$jobs"
 # The sanitizer build runs everything but the long runs (label slow); the oracles, whose numbers
 # the Release build already checked, are not built there.
 ctest --test-dir build-asan --output-on-failure -j"$jobs" -LE slow
+bash scripts/fuzz.sh  # issue 7: fuzz corpus replay + fixed-seed iterations (libFuzzer, ASan+UBSan)

@@ -49,7 +49,7 @@ FaultRow long_run(std::int64_t samples) {
   noise_spec.noises.push_back({kNoiseUm, 2});
   SignalGenerator noise(noise_spec, kFs, 1, "measurement");
   constexpr std::int64_t kBlock = 1024;
-  constexpr int kCheckpoints = 10;
+  constexpr int kCheckpoints = 40;
   std::vector<double> d(kBlock), m(kBlock), e(kBlock);
   std::vector<std::vector<double>> c_at;  // coefficients at each checkpoint
   std::vector<double> rms_at;             // error RMS over each checkpoint interval
@@ -93,12 +93,21 @@ FaultRow long_run(std::int64_t samples) {
   // After a run-time period change the clock runs in 64-bit fixed point: the same number of
   // samples at T = 1/61 s (dt/T = 61/1e5 exactly), compared with the exact phase in 128-bit
   // integers; the bound is k 2^-65 periods (the increment's rounding) + 2^-64 (the start).
+  // (Against the decimal 61/1e5 the doubles' own rounding adds up to k (dt/T) 2^-52.)
   PhaseClock clock;
   (void)clock.init(kDt, kT);
-  (void)clock.change_period(kDt, 1.0 / 61.0);
+  (void)clock.change_period(kDt, 1.0 / 61.0);  // dt / T = 61/1e5 up to the doubles' rounding
   for (std::int64_t i = 0; i < k; ++i) clock.advance();
-  const u128 exact_num = (static_cast<u128>(k) * 61u) % 100000u;  // phase = exact_num / 1e5
-  const u128 ideal = (exact_num << 64) / 100000u;                 // in units of 2^-64 period
+  // The exact phase of the double-valued dt and T (those the clock was given): with
+  // dt = m1 2^a and T = m2 2^b (53-bit integers m), k dt / T = k m1 / (m2 2^(b-a)).
+  int a = 0, b = 0;
+  const auto m1 = static_cast<u128>(std::ldexp(std::frexp(kDt, &a), 53));
+  const double t61 = 1.0 / 61.0;
+  const auto m2 = static_cast<u128>(std::ldexp(std::frexp(t61, &b), 53));
+  const int shift = b - a;  // 11 here: D = m2 2^shift < 2^64
+  const u128 den = m2 << shift;
+  const u128 rem = (static_cast<u128>(k) * m1) % den;
+  const u128 ideal = (rem << 64) / den;  // rem < den < 2^64: no overflow
   const std::uint64_t acc = clock.raw().acc;
   const std::uint64_t diff = acc - static_cast<std::uint64_t>(ideal);  // mod 2^64
   const double drift_periods =
@@ -106,37 +115,39 @@ FaultRow long_run(std::int64_t samples) {
   const double drift_bound = static_cast<double>(k) * 0x1.0p-65 + 0x1.0p-64;
   const bool fixed_ok = drift_periods <= drift_bound;
 
-  // Coefficient drift: spread of c around its mean over the checkpoints 2..10 (the first is
-  // the convergence), first half (2-5) against second half (6-10). A random walk would grow
-  // the spread like sqrt(t); a stable learning loop keeps it stationary.
-  double spread1 = 0, spread2 = 0, mean_shift = 0, c_peak = 0;
+  // Coefficient drift: the variance of c around its mean, pooled over the coefficients, in the
+  // first and the second half of checkpoints 5..40 (the first 4 cover the convergence). A
+  // random walk grows it in proportion to time (x3 from the first half to the second); a
+  // stable learning loop keeps it stationary (the ratio of two pooled estimates from
+  // 18 x 25 values is 1 within ~15 % (2 sigma) even with correlated coefficients).
+  double var1 = 0, var2 = 0, mean_shift = 0, c_peak = 0;
   const std::size_t ncp = c_at.size();
   if (ncp == kCheckpoints) {
-    const std::size_t nc = c_at[0].size();
+    const std::size_t nc = c_at[0].size(), from = 4, mid = (from + ncp) / 2;
     for (std::size_t i = 0; i < nc; ++i) {
       double m1 = 0, m2 = 0;
-      for (std::size_t j = 1; j < 5; ++j) m1 += c_at[j][i] / 4;
-      for (std::size_t j = 5; j < ncp; ++j) m2 += c_at[j][i] / 5;
-      const double mall = (4 * m1 + 5 * m2) / 9;
-      for (std::size_t j = 1; j < 5; ++j) spread1 = std::max(spread1, std::abs(c_at[j][i] - mall));
-      for (std::size_t j = 5; j < ncp; ++j) {
-        spread2 = std::max(spread2, std::abs(c_at[j][i] - mall));
-      }
+      for (std::size_t j = from; j < mid; ++j) m1 += c_at[j][i] / double(mid - from);
+      for (std::size_t j = mid; j < ncp; ++j) m2 += c_at[j][i] / double(ncp - mid);
+      const double mall = 0.5 * (m1 + m2);
+      for (std::size_t j = from; j < mid; ++j) var1 += std::pow(c_at[j][i] - mall, 2);
+      for (std::size_t j = mid; j < ncp; ++j) var2 += std::pow(c_at[j][i] - mall, 2);
       mean_shift = std::max(mean_shift, std::abs(m2 - m1));
       c_peak = std::max(c_peak, std::abs(mall));
     }
+    var1 /= double(nc * (mid - from));
+    var2 /= double(nc * (ncp - mid));
   }
-  const double rms_first = rms_at.size() > 1 ? rms_at[1] : 0;
+  const double spread1 = std::sqrt(var1), spread2 = std::sqrt(var2);
+  const double rms_first = rms_at.size() > 4 ? rms_at[4] : 0;
   const double rms_last = rms_at.empty() ? 0 : rms_at.back();
   long rss_growth = 0;
   for (long r : rss_at) rss_growth = std::max(rss_growth, r - rss_at.front());
   // Criteria: the run completes (no divergence); the rational phase exact; the fixed-point
-  // phase within its bound; the coefficient spread of the second half at most 2x the first
-  // (a stationary spread estimated from 4-5 samples varies by well under 2x; a sqrt(t) random
-  // walk would add ~1.4x per doubling of time and a drift far more) and the last interval's
-  // error RMS within 10 % of the second's; memory flat: RSS growth after the first checkpoint
+  // phase within its bound; the pooled variance of c in the second half at most 1.5 x the
+  // first (stationary: 1 within ~15 %; a random walk: 3) and the last interval's error RMS
+  // within 10 % of the fifth's; memory flat: RSS growth after the first checkpoint
   // <= 256 kB (nothing is allocated in the loop; the margin is for the C library).
-  row.pass = running && k == samples && phase_exact && fixed_ok && spread2 <= 2 * spread1 &&
+  row.pass = running && k == samples && phase_exact && fixed_ok && var2 <= 1.5 * var1 &&
              rms_last <= 1.1 * rms_first && rss_growth <= 256;
   row.injected = fmt(double(samples)) + " samples (" + fmt(double(samples) * kDt) +
                  " s at 100 kHz) of the SMLC under d1 + white measurement noise " + fmt(kNoiseUm) +
@@ -144,18 +155,18 @@ FaultRow long_run(std::int64_t samples) {
   row.pd = "- (no learned state to drift; its phase-free loop is the SMLC's with K_L = 0)";
   row.smlc = std::string("completed ") + fmt(double(k)) + " samples at " + fmt(rate / 1e6) +
              " M samples/s (" + fmt(wall_s) + " s); phase residue " +
-             (phase_exact ? "exact" : "WRONG") + "; coefficient spread " + fmt(spread1) + " -> " +
+             (phase_exact ? "exact" : "WRONG") + "; coefficient std " + fmt(spread1) + " -> " +
              fmt(spread2) + " A (|c| " + fmt(c_peak) + " A, mean shift " + fmt(mean_shift) +
              " A); error RMS " + fmt(rms_first) + " -> " + fmt(rms_last) + " um; RSS " +
              std::to_string(rss_start) + " kB, growth " + std::to_string(rss_growth) + " kB";
   row.criterion =
       "rational phase exact ((3k) mod 5000); fixed-point phase after change_period "
-      "within k 2^-65 + 2^-64 periods; c spread 2nd half <= 2 x 1st half; error RMS "
-      "last <= 1.1 x second interval; RSS growth <= 256 kB";
+      "within k 2^-65 + 2^-64 periods of the exact phase of the given dt and T; pooled "
+      "variance of c, 2nd half <= 1.5 x 1st half (checkpoints 5-40 of 40); error RMS last "
+      "interval <= 1.1 x the fifth; RSS growth <= 256 kB";
   row.measured = "fixed-point phase error " + fmt(drift_periods) + " periods (bound " +
-                 fmt(drift_bound) + "); c spread ratio " +
-                 fmt(spread1 > 0 ? spread2 / spread1 : 0) + "; RMS ratio " +
-                 fmt(rms_first > 0 ? rms_last / rms_first : 0) +
+                 fmt(drift_bound) + "); c variance ratio " + fmt(var1 > 0 ? var2 / var1 : 0) +
+                 "; RMS ratio " + fmt(rms_first > 0 ? rms_last / rms_first : 0) +
                  "; leakage: "
                  "not needed (see the leakage row for its cost)";
   row.values = {{"samples", double(k)},

@@ -107,7 +107,10 @@ std::vector<FaultRow> run_faults(const std::vector<std::string>& only,
     bool exact_row = false;  // an id naming one row of a multi-row case
     std::string row_id;
     for (const std::string& id : only) {
-      if (c.id.rfind(id, 0) == 0) wanted = true;
+      // An exact id selects that case alone (dropout_1, not dropout_10); otherwise a prefix.
+      bool exact_exists = false;
+      for (const FaultCase& o : fault_cases()) exact_exists = exact_exists || o.id == id;
+      if (exact_exists ? c.id == id : c.id.rfind(id, 0) == 0) wanted = true;
       if (id.rfind(c.id, 0) == 0 && id != c.id) {
         wanted = exact_row = true;
         row_id = id;
