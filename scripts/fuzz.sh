@@ -36,7 +36,7 @@ cmake -S fuzz -B "$build" -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_BUILD_TYPE=Rel
 cmake --build "$build" -j"$(nproc)" --target "${targets[@]/#/fuzz_}"
 
 # Iterations of the test step, chosen for about a minute per target on a 2-core machine.
-declare -A default_runs=([scenario]=6000 [learned_state]=60000)
+declare -A default_runs=([scenario]=150000 [learned_state]=500000)
 declare -A max_len=([scenario]=4096 [learned_state]=8192)
 status=0
 for t in "${targets[@]}"; do

@@ -15,6 +15,7 @@ void add_faults_command(CLI::App& app) {
     std::string markdown;
     double long_run_samples = 1e9;
     bool no_cli = false;
+    bool all = false;
   };
   auto opt = std::make_shared<Options>();
   auto* cmd = app.add_subcommand(
@@ -24,7 +25,7 @@ void add_faults_command(CLI::App& app) {
       "(fuzz corpus replay, command-line cases), PD and SMLC side by side; exits 1 when a row "
       "fails.\n"
       "Example: smlc faults --only dropout_10,glitch\n"
-      "         smlc faults --markdown docs/robustness.md      (every row but the long run)\n"
+      "         smlc faults --all --markdown docs/robustness.md   (every row, ~4 min)\n"
       "         smlc faults --only long_run                    (1e9 samples, a few minutes)");
   cmd->add_option("--only", opt->only, "comma-separated ids (prefixes) of the cases to run")
       ->delimiter(',');
@@ -33,6 +34,7 @@ void add_faults_command(CLI::App& app) {
                   "samples of the long run (default 1e9 = 1e4 s at 100 kHz)")
       ->check(CLI::Range(1e3, 1e12));
   cmd->add_flag("--no-cli", opt->no_cli, "skip the command-line robustness rows");
+  cmd->add_flag("--all", opt->all, "every case, the long run included (docs/robustness.md)");
   cmd->callback([opt] {
     faults::FaultOptions fo;
     fo.long_run_samples = static_cast<std::int64_t>(opt->long_run_samples);
@@ -48,6 +50,10 @@ void add_faults_command(CLI::App& app) {
                              parent.string() + " does not exist");
       }
     }
+    if (opt->all) {
+      opt->only.clear();
+      for (const faults::FaultCase& c : faults::fault_cases()) opt->only.push_back(c.id);
+    }
     const std::vector<faults::FaultRow> rows = faults::run_faults(opt->only, fo);
     int failed = 0;
     for (const faults::FaultRow& r : rows) {
@@ -61,7 +67,9 @@ void add_faults_command(CLI::App& app) {
     }
     if (!opt->markdown.empty()) {
       std::string by = "smlc faults --markdown " + opt->markdown;
-      if (!opt->only.empty()) {
+      if (opt->all) {
+        by = "smlc faults --all --markdown " + opt->markdown;
+      } else if (!opt->only.empty()) {
         by = "smlc faults --only ";
         for (std::size_t i = 0; i < opt->only.size(); ++i) by += (i ? "," : "") + opt->only[i];
         by += " --markdown " + opt->markdown;

@@ -113,7 +113,7 @@ bool parse_text(const std::string& text, const std::string& label, bool is_json,
   if (is_json) {
     try {
       out = json::parse(text);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse_error, and out_of_range for 1e999
       problems.push_back({{"", "", std::string("cannot be parsed as JSON: ") + e.what()}, label});
       return false;
     }
