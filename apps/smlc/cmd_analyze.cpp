@@ -10,9 +10,11 @@
 #include <string>
 
 #include "commands.hpp"
+#include "scenario_cli.hpp"
 #include "smlc/analysis/convergence.hpp"
 #include "smlc/control/validate.hpp"
 #include "smlc/plant/builtin.hpp"
+#include "smlc/scenario/run.hpp"
 
 namespace smlc::cli {
 namespace {
@@ -41,6 +43,8 @@ struct AnalyzeOptions {
   std::string delay_convention = "table1";
   std::string method = "auto";
   bool json = false;
+  std::string file;               // a scenario file instead of the options above
+  std::vector<std::string> sets;  // its --set overrides
 };
 
 std::string fmt17(double v) {
@@ -59,7 +63,39 @@ void require(bool ok, const std::string& option, double value, const std::string
   if (!ok) throw std::invalid_argument(option + " = " + fmt17(value) + ": " + rule);
 }
 
+// Every learning controller of a scenario file, through the same analysis.
+void run_analyze_scenario(const AnalyzeOptions& o) {
+  const scenario::Scenario s = load_or_exit("analyze", o.file, o.sets, false);
+  nlohmann::json all = nlohmann::json::object();
+  int learning = 0;
+  for (const scenario::ControllerConfig& c : s.controllers) {
+    if (!c.learning) continue;
+    ++learning;
+    const analysis::ConvergenceReport r =
+        analysis::analyze_convergence(scenario::convergence_inputs(s, c));
+    if (o.json) {
+      all[c.name] = {{"verdict", analysis::to_string(r.verdict)},
+                     {"convergence_factor", r.exact.factor_per_period},
+                     {"phase_limit_hz", std::isfinite(r.frequency.phase_limit_hz)
+                                            ? nlohmann::json(r.frequency.phase_limit_hz)
+                                            : nlohmann::json(nullptr)},
+                     {"rational_approximation", r.exact.rational_approximation},
+                     {"hints", r.hints},
+                     {"notes", r.notes}};
+    } else {
+      std::cout << "controller " << c.name << ":\n" << analysis::format_report(r) << "\n";
+    }
+  }
+  if (o.json) std::cout << all.dump(2) << "\n";
+  if (learning == 0 && !o.json) std::cout << o.file << ": no learning controller to analyze\n";
+}
+
 void run_analyze(const AnalyzeOptions& o) {
+  if (!o.file.empty()) {
+    run_analyze_scenario(o);
+    return;
+  }
+  if (o.N == 0) throw std::invalid_argument("--N is required without a scenario FILE");
   require(std::isfinite(o.sample_rate_hz) && o.sample_rate_hz > 0, "--sample-rate-hz",
           o.sample_rate_hz, "must be positive and finite (Hz)");
   if (o.period_s.has_value() == o.f0_hz.has_value()) {
@@ -196,7 +232,11 @@ void add_analyze_command(CLI::App& app) {
   cmd->add_option("--natural-gain", o->natural_gain,
                   "K_L h / K when --KL is not given (fastest near 3, divergent above ~5)")
       ->capture_default_str();
-  cmd->add_option("--N", o->N, "Number of shape functions (Eq. 14)")->required();
+  cmd->add_option("FILE", o->file,
+                  "Scenario file: analyze each of its learning controllers (then the other "
+                  "options are not used)");
+  cmd->add_option("--set", o->sets, "Override a scenario key, key=value (with FILE)");
+  cmd->add_option("--N", o->N, "Number of shape functions (Eq. 14)");
   cmd->add_option("--period-s", o->period_s, "Learning period T (s)");
   cmd->add_option("--f0-hz", o->f0_hz, "Disturbance fundamental (Hz): T = 1/f0");
   cmd->add_option("--sp-over-h", o->sp_over_h, "Kernel span sp in units of h = T/N (default 0)");
