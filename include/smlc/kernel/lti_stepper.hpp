@@ -161,7 +161,7 @@ class DiscreteLtiStepper {
   // (the same operations per element as row_dot; the elementwise form vectorises across rows).
   template <int N, int Lo, int Hi>
   [[nodiscard]] std::array<Scalar, MaxStates> a_times_x() const noexcept {
-    std::array<Scalar, MaxStates> r;
+    std::array<Scalar, MaxStates> r{};  // zeroed: entries >= N are never read, but returned
     if constexpr (Hi - Lo == 1) {
       for (int i = 0; i < N; ++i) r[i] = at_[Lo][i] * x_[Lo];
     } else {
