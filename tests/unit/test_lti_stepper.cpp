@@ -37,8 +37,9 @@ TEST(LtiStepperOrder, NineStatesFollowTheDocumentedTree) {
 TEST(LtiStepperOrder, UnrolledAndRunTimeTreesGiveTheSameBits) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> dist(-1.0, 1.0);
-  std::array<double, 16> row{}, x{};
-  for (int j = 0; j < 16; ++j) {
+  // 17 entries: the checks below run n = 1..17 (17 is past the unrolled sizes: the fallback).
+  std::array<double, 17> row{}, x{};
+  for (int j = 0; j < 17; ++j) {
     row[j] = dist(rng) * std::pow(10.0, 8 * dist(rng));
     x[j] = dist(rng) * std::pow(10.0, 8 * dist(rng));
   }
