@@ -32,3 +32,9 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/compile/CMakeLists.txt)
   add_subdirectory(compile)
 endif()
+
+# The shell examples of README.md's usage section and docs/*.md, run against the built tool.
+add_test(NAME docs_examples
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_examples.py ${PROJECT_SOURCE_DIR}
+                 $<TARGET_FILE:smlc_cli>)
+set_tests_properties(docs_examples PROPERTIES LABELS docs TIMEOUT 600)

@@ -17,8 +17,9 @@ void add_validate_command(CLI::App& app) {
   auto opt = std::make_shared<Options>();
   auto* cmd = app.add_subcommand(
       "validate",
-      "Check a scenario: prints every problem (file:line:column: key = value: rule) and exits "
-      "2, or prints \"ok\" and the resolved configuration (TOML, every key).\n"
+      "Check a scenario (and each of its [[runs]]): prints every problem (file:line:column: key "
+      "= value: rule) and exits 2, or prints \"ok\" and the resolved configuration (TOML, every "
+      "key).\n"
       "Example: smlc validate scenarios/examples/vcm_60hz_pd_vs_smlc.toml --set "
       "controllers.smlc.N=4000");
   cmd->add_option("FILE", opt->file, "scenario file (TOML, or a summary.json)");
@@ -32,8 +33,22 @@ void add_validate_command(CLI::App& app) {
       return;
     }
     if (opt->file.empty()) throw CliExit(2, "smlc validate: FILE is required (or --keys)");
-    const scenario::Scenario s = load_or_exit("validate", opt->file, opt->set);
-    std::cout << "ok\n" << (opt->json ? scenario::to_json(s) + "\n" : scenario::to_toml(s));
+    const scenario::RunsLoadResult r = load_runs_or_exit("validate", opt->file, opt->set);
+    // The file's own resolved configuration (its [[runs]] included, so it reruns as it is).
+    // (valid: load_runs_or_exit checked it; its warnings are printed once, above).
+    scenario::LoadOptions lo;
+    lo.overrides = opt->set;
+    const scenario::Scenario s = *scenario::load_scenario(opt->file, lo).scenario;
+    if (!r.runs.empty()) {
+      std::cout << "ok: " << r.runs.size() << " runs (";
+      for (std::size_t i = 0; i < r.runs.size(); ++i) {
+        std::cout << (i ? ", " : "") << r.runs[i].name;
+      }
+      std::cout << "), each valid\n";
+    } else {
+      std::cout << "ok\n";
+    }
+    std::cout << (opt->json ? scenario::to_json(s) + "\n" : scenario::to_toml(s));
   });
 }
 

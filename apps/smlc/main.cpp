@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "commands.hpp"
 #include "smlc/version.hpp"
@@ -28,6 +29,26 @@ int main(int argc, char** argv) {
       return 1;
     }
   } catch (const CLI::ParseError& e) {
+    // An unknown command word: name it and list the commands (CLI11 would only say "A
+    // subcommand is required").
+    const auto known = [&](const char* word) {
+      try {
+        (void)app.get_subcommand(word);
+        return true;
+      } catch (const CLI::OptionNotFound&) {
+        return false;
+      }
+    };
+    if (argc > 1 && argv[1][0] != '-' && e.get_exit_code() != 0 && !known(argv[1])) {
+      std::string names;
+      const CLI::App& all = app;
+      for (const CLI::App* sub : all.get_subcommands([](const CLI::App*) { return true; })) {
+        names += (names.empty() ? "" : ", ") + sub->get_name();
+      }
+      std::cerr << "smlc: unknown command \"" << argv[1] << "\" (the commands are " << names
+                << "); run smlc --help\n";
+      return 2;
+    }
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   } catch (const smlc::cli::CliExit& e) {

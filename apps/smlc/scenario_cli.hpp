@@ -1,6 +1,7 @@
 #pragma once
-// Shared by the scenario subcommands (run, validate, sweep, margins): load a scenario file with
-// its --set overrides, print every problem, and end with exit code 2 when there is an error.
+// Shared by the scenario subcommands (run, validate, sweep, margins, bode): load a scenario file
+// with its --set overrides, print every problem, and end with exit code 2 when there is an
+// error.
 #include <iostream>
 #include <string>
 #include <vector>
@@ -9,6 +10,21 @@
 #include "smlc/scenario/scenario.hpp"
 
 namespace smlc::cli {
+
+/// On errors, throws CliExit(2) with every problem; else prints the warnings to stderr.
+inline void report_problems(const std::string& command, const std::string& file, bool ok,
+                            const std::vector<scenario::ScenarioProblem>& problems) {
+  std::size_t errors = 0;
+  for (const auto& p : problems) errors += p.is_error();
+  if (!ok) {
+    std::string msg = "smlc " + command + ": " + std::to_string(errors) +
+                      (errors == 1 ? " problem" : " problems") + " in " + file +
+                      ", nothing written:";
+    for (const auto& p : problems) msg += "\n" + p.to_string();
+    throw CliExit(2, msg);
+  }
+  for (const auto& p : problems) std::cerr << p.to_string() << "\n";
+}
 
 /// Loads FILE with the overrides; prints warnings to stderr; on errors prints every problem and
 /// throws CliExit(2).
@@ -19,17 +35,19 @@ inline scenario::Scenario load_or_exit(const std::string& command, const std::st
   opt.overrides = overrides;
   opt.check_closed_loop = check_closed_loop;
   const scenario::LoadResult r = scenario::load_scenario(file, opt);
-  std::size_t errors = 0;
-  for (const auto& p : r.problems) errors += p.is_error();
-  if (!r.ok()) {
-    std::string msg = "smlc " + command + ": " + std::to_string(errors) +
-                      (errors == 1 ? " problem" : " problems") + " in " + file +
-                      ", nothing written:\n" + r.problems_text();
-    if (!msg.empty() && msg.back() == '\n') msg.pop_back();
-    throw CliExit(2, msg);
-  }
-  for (const auto& p : r.problems) std::cerr << p.to_string() << "\n";
+  report_problems(command, file, r.ok(), r.problems);
   return *r.scenario;
+}
+
+/// The same for every run of the file ([[runs]]; the file itself when it has none).
+inline scenario::RunsLoadResult load_runs_or_exit(const std::string& command,
+                                                  const std::string& file,
+                                                  const std::vector<std::string>& overrides) {
+  scenario::LoadOptions opt;
+  opt.overrides = overrides;
+  scenario::RunsLoadResult r = scenario::load_scenario_runs(file, opt);
+  report_problems(command, file, r.ok(), r.problems);
+  return r;
 }
 
 }  // namespace smlc::cli

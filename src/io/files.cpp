@@ -161,7 +161,26 @@ void run_plot_script(const std::string& script, const std::vector<std::string>& 
   if (status != 0 || !fs::exists(tmp)) {
     std::error_code ec;
     fs::remove(tmp, ec);
-    throw std::runtime_error("plot " + png_out.string() + " failed (" + script + "): " + output);
+    // One clear line: the script's last line (a traceback ends with the exception), and the
+    // whole output kept in a log beside the plot.
+    std::string last;
+    std::size_t end = output.find_last_not_of(" \t\r\n");
+    if (end != std::string::npos) {
+      const std::size_t begin = output.rfind('\n', end);
+      last = output.substr(begin == std::string::npos ? 0 : begin + 1,
+                           end - (begin == std::string::npos ? 0 : begin + 1) + 1);
+    }
+    if (last.empty()) last = "no output, exit status " + std::to_string(status);
+    const fs::path log = png_out.string() + ".log";
+    std::string where;
+    try {
+      write_file_atomic(log, "$ " + cmd + "\n" + output);
+      where = "; the script's output is in " + log.string();
+    } catch (const std::exception&) {
+      where = "";  // the folder is not writable: the one line is all there is
+    }
+    throw std::runtime_error("plot " + png_out.string() + " failed (" + script + "): " + last +
+                             where);
   }
   std::error_code ec;
   fs::rename(tmp, png_out, ec);

@@ -296,6 +296,57 @@ std::vector<KeySpec> build_table() {
   };
   common("controllers.<pd*>.");
   common("controllers.<smlc*>.");
+  // --- [[events]]: applied before the tick they fall on (messages number them from 1)
+  k.push_back({"events[].kind",
+               T::kString,
+               "-",
+               "",
+               "what happens (required): sensor_dropout (samples), measurement_glitch (size_um), "
+               "actuator_limit (limit_a), disturbance_scale (factor), disturbance_phase_jump "
+               "(phase_rad), disturbance_frequency (f0_hz), controller_period (period_s, "
+               "controller)",
+               -kInf,
+               kInf,
+               false,
+               {"sensor_dropout", "measurement_glitch", "actuator_limit", "disturbance_scale",
+                "disturbance_phase_jump", "disturbance_frequency", "controller_period"}});
+  k.push_back({"events[].time_s", T::kFloat, "s", "",
+               "when: the first tick at or after it (give this or time_periods)", 0});
+  k.push_back({"events[].time_periods", T::kFloat, "periods", "",
+               "when, in disturbance periods 1/f0: a whole number is the first tick of that "
+               "period, ceil(j fs T), as the metrics count periods",
+               0});
+  k.push_back({"events[].samples", T::kInt, "samples", "",
+               "sensor_dropout: the measurement is NaN for this many samples (the controller "
+               "holds; DESIGN.md section 4)",
+               1});
+  k.push_back({"events[].size_um", T::kFloat, "um", "",
+               "measurement_glitch: added to the measurement of that one sample"});
+  k.push_back({"events[].limit_a", T::kFloat, "A", "",
+               "actuator_limit: the actuator's new limit |u| <= limit_a for every controller "
+               "(0 = none); the controllers' own u_limit_a are unchanged",
+               0});
+  k.push_back({"events[].factor", T::kFloat, "-", "",
+               "disturbance_scale: the periodic disturbance (bias and harmonics) is multiplied "
+               "by it from then on (an amplitude step; factors of several events multiply)"});
+  k.push_back({"events[].phase_rad", T::kFloat, "rad", "",
+               "disturbance_phase_jump: the periodic disturbance's phase theta jumps by it"});
+  k.push_back({"events[].f0_hz", T::kFloat, "Hz", "",
+               "disturbance_frequency: the disturbance's new fundamental (the controllers keep "
+               "their period_s; the metrics keep 1/f0 of the start)",
+               0, kInf, true});
+  k.push_back({"events[].period_s", T::kFloat, "s", "",
+               "controller_period: the learning period T told to the learning controller(s) "
+               "(an index pulse); the learned coefficients are kept",
+               0, kInf, true});
+  k.push_back({"events[].controller", T::kString, "-", "\"\" (every learning controller)",
+               "controller_period: the learning controller told"});
+  // --- [[runs]]: the cases of one scenario (smlc run writes one folder per run)
+  k.push_back({"runs[].name", T::kString, "-", "",
+               "the run's folder name (required, unique, no /, \\ or spaces)"});
+  k.push_back({"runs[].set", T::kStringArray, "-", "[]",
+               "overrides \"key=value\" applied to this scenario for the run (as --set; the "
+               "command line's --set comes after them)"});
   return k;
 }
 
@@ -310,6 +361,13 @@ std::string_view parent(std::string_view key) {
 
 // The table form of a concrete key: controllers.NAME.leaf -> controllers.<pd*>.leaf etc.
 std::string generic_key(std::string_view key) {
+  // events[3].kind -> events[].kind, runs[1].set -> runs[].set
+  for (std::string_view arr : {std::string_view("events["), std::string_view("runs[")}) {
+    if (key.substr(0, arr.size()) != arr) continue;
+    const auto close = key.find(']');
+    if (close == std::string_view::npos) return std::string(key);
+    return std::string(arr) + std::string(key.substr(close));
+  }
   constexpr std::string_view kCtl = "controllers.";
   if (key.substr(0, kCtl.size()) != kCtl) return std::string(key);
   const std::string_view rest = key.substr(kCtl.size());

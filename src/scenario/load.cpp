@@ -16,6 +16,7 @@
 #include "smlc/plant/builtin.hpp"
 #include "smlc/scenario/keys.hpp"
 #include "smlc/scenario/scenario.hpp"
+#include "smlc/sim/simulation.hpp"
 
 namespace smlc::scenario {
 
@@ -26,6 +27,7 @@ std::string ScenarioProblem::to_string() const {
   std::string out = file;
   if (line > 0) out += ":" + std::to_string(line) + ":" + std::to_string(column);
   if (!out.empty()) out += ": ";
+  if (!run.empty()) out += "run " + run + ": ";
   if (problem.key.empty()) {
     return out + (problem.severity == Problem::Severity::kWarning ? "warning: " : "") +
            problem.message;
@@ -37,6 +39,23 @@ std::string LoadResult::problems_text() const {
   std::string out;
   for (const auto& p : problems) out += p.to_string() + "\n";
   return out;
+}
+
+std::string RunsLoadResult::problems_text() const {
+  std::string out;
+  for (const auto& p : problems) out += p.to_string() + "\n";
+  return out;
+}
+
+std::string_view event_value_key(std::string_view kind) noexcept {
+  if (kind == "sensor_dropout") return "samples";
+  if (kind == "measurement_glitch") return "size_um";
+  if (kind == "actuator_limit") return "limit_a";
+  if (kind == "disturbance_scale") return "factor";
+  if (kind == "disturbance_phase_jump") return "phase_rad";
+  if (kind == "disturbance_frequency") return "f0_hz";
+  if (kind == "controller_period") return "period_s";
+  return "";
 }
 
 std::int64_t Scenario::ticks() const noexcept {
@@ -94,6 +113,11 @@ json from_toml(const toml::node& n, const std::string& path, Positions& pos) {
   if (const auto* a = n.as_array()) {
     json arr = json::array();
     for (std::size_t i = 0; i < a->size(); ++i) {
+      // Tables in an array ([[events]], [[runs]]) keep positions as path[1], path[2], ...
+      if (a->get(i)->is_table()) {
+        arr.push_back(from_toml(*a->get(i), path + "[" + std::to_string(i + 1) + "]", pos));
+        continue;
+      }
       Positions ignore;
       arr.push_back(from_toml(*a->get(i), path, ignore));
     }
@@ -209,6 +233,12 @@ bool type_ok(KeyType t, const json& v) {
 const std::set<std::string> kTables = {"plant",    "disturbance", "sensor",
                                        "actuator", "record",      "controllers"};
 
+/// Where an override came from: the command line (--set) or a run's `set` in the file.
+struct Origin {
+  std::string file = "--set";
+  int line = 0, column = 0;
+};
+
 class Loader {
  public:
   Loader(std::string label, fs::path base_dir)
@@ -221,8 +251,11 @@ class Loader {
   void add(const std::string& key, const std::string& value, const std::string& message,
            Problem::Severity sev = Problem::Severity::kError) {
     ScenarioProblem p{{key, value, message, sev}, label_};
-    if (overridden_.count(key)) {
-      p.file = "--set";
+    p.run = run_;
+    if (auto o = overridden_.find(key); o != overridden_.end()) {
+      p.file = o->second.file;
+      p.line = o->second.line;
+      p.column = o->second.column;
     } else {
       // The key's own position, else its nearest table's.
       std::string k = key;
@@ -239,14 +272,20 @@ class Loader {
     problems.push_back(std::move(p));
   }
 
-  void apply_override(const std::string& kv) {
+  void set_run(const std::string& name) { run_ = name; }
+
+  void apply_override(const std::string& kv, const Origin& origin = {}) {
     const auto eq = kv.find('=');
     if (eq == std::string::npos || eq == 0) {
-      problems.push_back({{"", "",
-                           "--set \"" + kv +
-                               "\": must be key=value (for example --set "
-                               "controllers.smlc.KL=1e-3)"},
-                          "--set"});
+      ScenarioProblem p{{"", "",
+                         "--set \"" + kv +
+                             "\": must be key=value (for example --set "
+                             "controllers.smlc.KL=1e-3)"},
+                        origin.file,
+                        origin.line,
+                        origin.column,
+                        run_};
+      problems.push_back(p);
       return;
     }
     std::string key = kv.substr(0, eq);
@@ -261,18 +300,26 @@ class Loader {
       const std::string part = key.substr(start, dot == std::string::npos ? dot : dot - start);
       path = path.empty() ? part : path + "." + part;
       if (part.empty()) {
-        problems.push_back({{key, text, "--set: empty component in the dotted key"}, "--set"});
+        problems.push_back({{key, text, "--set: empty component in the dotted key"},
+                            origin.file,
+                            origin.line,
+                            origin.column,
+                            run_});
         return;
       }
       if (dot == std::string::npos) {
         (*node)[part] = detail::parse_override_value(text);
-        overridden_.insert(key);
+        overridden_[key] = origin;
         return;
       }
       json& next = (*node)[part];
       if (next.is_null()) next = json::object();
       if (!next.is_object()) {
-        problems.push_back({{key, text, "--set: " + path + " is a value, not a table"}, "--set"});
+        problems.push_back({{key, text, "--set: " + path + " is a value, not a table"},
+                            origin.file,
+                            origin.line,
+                            origin.column,
+                            run_});
         return;
       }
       node = &next;
@@ -283,6 +330,10 @@ class Loader {
   void check_keys(const json& node, const std::string& path) {
     for (const auto& [k, v] : node.items()) {
       const std::string full = path.empty() ? k : path + "." + k;
+      if (path.empty() && (k == "events" || k == "runs")) {
+        check_array_of_tables(k, v);
+        continue;
+      }
       if (path == "controllers") {
         if (!v.is_object()) {
           add(full, value_text(v), "must be a table of controller keys ([controllers." + k + "])");
@@ -444,10 +495,44 @@ class Loader {
     }
   }
 
+  // [[events]] / [[runs]]: an array of tables, each checked against the events[].KEY /
+  // runs[].KEY entries of the key table (messages name events[i].KEY, i from 1).
+  void check_array_of_tables(const std::string& name, const json& v) {
+    const bool all_tables = v.is_array() && std::all_of(v.begin(), v.end(), [](const json& x) {
+                              return x.is_object();
+                            });
+    if (!all_tables) {
+      add(name, value_text(v), "must be an array of tables ([[" + name + "]] sections)");
+      bad_.insert(name);
+      return;
+    }
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const std::string pre = name + "[" + std::to_string(i + 1) + "]";
+      for (const auto& [k, x] : v[i].items()) {
+        const std::string full = pre + "." + k;
+        const KeySpec* spec = find_key(full);
+        if (!spec) {
+          unknown(full, value_text(x), "unknown key");
+          continue;
+        }
+        if (!type_ok(spec->type, x)) {
+          add(full, value_text(x),
+              "must be " + article(to_string(spec->type)) +
+                  (spec->unit == "-" ? "" : " (" + std::string(spec->unit) + ")") + " (" +
+                  short_doc(*spec) + ")");
+          bad_.insert(full);
+          continue;
+        }
+        check_range(*spec, full, x);
+      }
+    }
+  }
+
   std::string label_;
   fs::path base_;
-  std::set<std::string> overridden_;
+  std::map<std::string, Origin> overridden_;
   std::set<std::string> bad_;
+  std::string run_;
 };
 
 }  // namespace
@@ -671,6 +756,178 @@ void check_disturbance(Loader& L, const Scenario& s) {
   }
 }
 
+// [[events]]: each with a kind, a time (s or periods, not both) and its kind's parameter.
+void build_events(Loader& L, Scenario& s) {
+  const json* ev = L.find("events");
+  if (!ev || L.is_bad("events")) return;
+  const double fs = s.sample_rate_hz;
+  const std::int64_t ticks = s.ticks();
+  static const std::vector<std::string> kValueKeys = {"samples",   "size_um", "limit_a", "factor",
+                                                      "phase_rad", "f0_hz",   "period_s"};
+  for (std::size_t i = 0; i < ev->size(); ++i) {
+    const json& t = (*ev)[i];
+    const std::string pre = "events[" + std::to_string(i + 1) + "]";
+    const auto ok = [&](const std::string& leaf) {
+      return t.contains(leaf) && !L.is_bad(pre + "." + leaf);
+    };
+    EventConfig e;
+    if (!t.contains("kind")) {
+      L.add(pre + ".kind", "(missing)",
+            "required: sensor_dropout, measurement_glitch, actuator_limit, disturbance_scale, "
+            "disturbance_phase_jump, disturbance_frequency or controller_period");
+      continue;
+    }
+    if (!ok("kind")) continue;
+    e.kind = t["kind"].get<std::string>();
+    const std::string vkey(event_value_key(e.kind));
+    // The kind's parameter is required; the other kinds' parameters are errors.
+    for (const std::string& k : kValueKeys) {
+      if (k != vkey && t.contains(k)) {
+        std::string owner;
+        for (const char* kind :
+             {"sensor_dropout", "measurement_glitch", "actuator_limit", "disturbance_scale",
+              "disturbance_phase_jump", "disturbance_frequency", "controller_period"}) {
+          if (event_value_key(kind) == k) owner = kind;
+        }
+        L.add(pre + "." + k, value_text(t[k]),
+              "applies to kind = \"" + owner + "\" only (this event's kind is \"" + e.kind +
+                  "\"; it takes " + vkey + ")");
+      }
+    }
+    if (t.contains("controller") && e.kind != "controller_period") {
+      L.add(
+          pre + ".controller", value_text(t["controller"]),
+          "applies to kind = \"controller_period\" only (this event's kind is \"" + e.kind + "\")");
+    }
+    bool value_ok = true;
+    if (!t.contains(vkey)) {
+      const KeySpec* spec = find_key("events[]." + vkey);
+      L.add(pre + "." + vkey, "(missing)",
+            "required with kind = \"" + e.kind + "\": " + std::string(spec ? spec->doc : "") +
+                (spec && spec->unit != "-" ? " (" + std::string(spec->unit) + ")" : ""));
+      value_ok = false;
+    } else if (!ok(vkey)) {
+      value_ok = false;
+    } else if (vkey == "samples") {
+      e.samples = t[vkey].get<std::int64_t>();
+    } else {
+      e.value = t[vkey].get<double>();
+    }
+    // When: seconds or periods of 1/f0, inside the run.
+    const bool has_s = t.contains("time_s"), has_p = t.contains("time_periods");
+    if (has_s && has_p) {
+      L.add(pre + ".time_periods", value_text(t["time_periods"]),
+            "give either time_s (s) or time_periods (periods of 1/f0), not both");
+    } else if (!has_s && !has_p) {
+      L.add(pre + ".time_s", "(missing)",
+            "required: when the event happens, time_s (s) or time_periods (periods of 1/f0)");
+    } else if (has_s && ok("time_s")) {
+      e.time_s = t["time_s"].get<double>();
+      const double x = *e.time_s * fs;
+      // A time on a tick to 1e-9 of a sample is that tick (0.3 s at 100 kHz: tick 30000).
+      e.tick = static_cast<std::int64_t>(std::abs(x - std::round(x)) < 1e-9 ? std::round(x)
+                                                                            : std::ceil(x));
+      if (!(e.tick < ticks)) {
+        L.add(pre + ".time_s", format_value(*e.time_s),
+              "must be < the duration " + format_value(s.duration_s) +
+                  " s (the event falls on tick " + std::to_string(e.tick) + " of " +
+                  std::to_string(ticks) + ")");
+      }
+    } else if (has_p && ok("time_periods")) {
+      e.time_periods = t["time_periods"].get<double>();
+      const double p = *e.time_periods;
+      // Whole periods start where the metrics' periods do: tick ceil(j fs T), exactly.
+      e.tick = p == std::floor(p) && p < 1e12
+                   ? sim::period_start_tick(fs, s.period_s(), static_cast<std::int64_t>(p))
+                   : static_cast<std::int64_t>(std::ceil(p * fs * s.period_s() - 1e-9));
+      if (!(e.tick < ticks)) {
+        L.add(pre + ".time_periods", format_value(p),
+              "must be < the duration " + format_value(s.duration_s * s.disturbance.f0_hz) +
+                  " periods (the event falls on tick " + std::to_string(e.tick) + " of " +
+                  std::to_string(ticks) + ")");
+      }
+    }
+    // Cross-key rules of the kinds.
+    if (e.kind == "controller_period") {
+      if (ok("controller")) {
+        e.controller = t["controller"].get<std::string>();
+        const auto it =
+            std::find_if(s.controllers.begin(), s.controllers.end(),
+                         [&](const ControllerConfig& c) { return c.name == e.controller; });
+        if (it == s.controllers.end() || !it->learning) {
+          std::string names;
+          for (const auto& c : s.controllers) {
+            if (c.learning) names += (names.empty() ? "" : ", ") + c.name;
+          }
+          L.add(pre + ".controller", "\"" + e.controller + "\"",
+                "must name a learning controller of the scenario (" +
+                    (names.empty() ? std::string("it has none") : names) + ")");
+        }
+      }
+      if (value_ok) {
+        for (const auto& c : s.controllers) {
+          if (!c.learning || (!e.controller.empty() && c.name != e.controller)) continue;
+          if (c.smlc.N >= 2 && !s.allow_undersampled_basis &&
+              e.value / c.smlc.N < (1 - 1e-12) / fs) {
+            L.add(pre + ".period_s", format_value(e.value),
+                  "controllers." + c.name + " needs T/N >= dt = " + format_value(1 / fs) +
+                      " s with N = " + std::to_string(c.smlc.N) +
+                      " (Eq. 14: the support d = 2T/N spans at least two samples)");
+          }
+        }
+      }
+    }
+    if (e.kind == "disturbance_frequency" && value_ok) {
+      for (int h : s.disturbance.harmonic_orders) {
+        if (!(h * e.value < fs / 2)) {
+          L.add(pre + ".f0_hz", format_value(e.value),
+                "harmonic " + std::to_string(h) + " x f0_hz = " + format_value(h * e.value) +
+                    " Hz must be below the Nyquist frequency sample_rate_hz / 2 = " +
+                    format_value(fs / 2) + " Hz");
+          break;
+        }
+      }
+    }
+    s.events.push_back(e);
+  }
+}
+
+// [[runs]]: each a plain, unique folder name and a list of "key=value" overrides.
+void build_runs(Loader& L, Scenario& s) {
+  const json* runs = L.find("runs");
+  if (!runs || L.is_bad("runs")) return;
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < runs->size(); ++i) {
+    const json& t = (*runs)[i];
+    const std::string pre = "runs[" + std::to_string(i + 1) + "]";
+    RunSpec r;
+    if (!t.contains("name")) {
+      L.add(pre + ".name", "(missing)", "required: a non-empty string (the run's folder)");
+    } else if (!L.is_bad(pre + ".name")) {
+      r.name = t["name"].get<std::string>();
+      if (r.name.empty() || r.name.find_first_of("/\\ ") != std::string::npos || r.name == "." ||
+          r.name == "..") {
+        L.add(pre + ".name", "\"" + r.name + "\"",
+              "must be a plain, non-empty folder name (no /, \\ or spaces)");
+      } else if (!names.insert(r.name).second) {
+        L.add(pre + ".name", "\"" + r.name + "\"", "duplicate run name (each run has its folder)");
+      }
+    }
+    if (t.contains("set") && !L.is_bad(pre + ".set")) {
+      r.set = t["set"].get<std::vector<std::string>>();
+      for (const std::string& kv : r.set) {
+        const auto eq = kv.find('=');
+        if (eq == std::string::npos || eq == 0) {
+          L.add(pre + ".set", "\"" + kv + "\"",
+                "every entry must be \"key=value\" (for example \"disturbance.f0_hz=5\")");
+        }
+      }
+    }
+    s.runs.push_back(std::move(r));
+  }
+  if (runs->empty()) L.add("runs", "[]", "at least one [[runs]] table, or none at all");
+}
+
 }  // namespace
 
 StateSpace discrete_plant(const Scenario& s) {
@@ -797,6 +1054,8 @@ std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::
       L.add(p.key, p.value, p.message, p.severity);
     }
   }
+  build_events(L, s);
+  build_runs(L, s);
   if (std::any_of(L.problems.begin(), L.problems.end(),
                   [](const ScenarioProblem& p) { return p.is_error(); })) {
     return std::nullopt;
@@ -847,9 +1106,45 @@ LoadResult load_scenario_text(const std::string& text, const std::string& file_l
     r.problems = L.problems;
     return r;
   }
+  if (!options.run.empty()) {
+    // A [[runs]] entry: its `set` first (positioned at the run's set in the file), then --set.
+    L.set_run(options.run);
+    const json* runs = L.find("runs");
+    const json* run = nullptr;
+    std::size_t index = 0;
+    if (runs && runs->is_array()) {
+      for (std::size_t i = 0; i < runs->size(); ++i) {
+        const json& t = (*runs)[i];
+        if (t.is_object() && t.contains("name") && t["name"] == options.run) {
+          run = &t;
+          index = i + 1;
+        }
+      }
+    }
+    if (!run) {
+      r.problems.push_back(
+          {{"runs", "\"" + options.run + "\"", "no [[runs]] entry of that name"}, file_label});
+      return r;
+    }
+    Origin origin{file_label};
+    const std::string key = "runs[" + std::to_string(index) + "].set";
+    if (auto it = L.pos.find(key); it != L.pos.end()) {
+      origin.line = it->second.first;
+      origin.column = it->second.second;
+    }
+    if (run->contains("set") && (*run)["set"].is_array()) {
+      for (const json& kv : (*run)["set"]) {
+        if (kv.is_string()) L.apply_override(kv.get<std::string>(), origin);
+      }
+    }
+  }
   for (const auto& kv : options.overrides) L.apply_override(kv);
   L.check_keys(L.tree, "");
   r.scenario = build(L, options, fs::path(file_label).stem().string());
+  if (r.scenario && !options.run.empty()) {
+    r.scenario->run = options.run;
+    r.scenario->runs.clear();
+  }
   r.problems = L.problems;
   return r;
 }
@@ -865,6 +1160,43 @@ LoadResult load_scenario(const fs::path& file, const LoadOptions& options) {
   }
   return load_scenario_text(text, file.string(), file.parent_path(), options,
                             file.extension() == ".json");
+}
+
+RunsLoadResult load_scenario_runs(const fs::path& file, const LoadOptions& options) {
+  RunsLoadResult out;
+  LoadOptions base_options = options;
+  base_options.run.clear();
+  LoadResult base = load_scenario(file, base_options);
+  out.problems = base.problems;
+  if (!base.ok()) return out;
+  if (base.scenario->runs.empty()) {
+    out.scenarios.push_back(std::move(*base.scenario));
+    return out;
+  }
+  out.runs = base.scenario->runs;
+  std::set<std::string> seen;
+  for (const auto& p : base.problems) seen.insert(p.to_string());
+  bool failed = false;
+  std::vector<Scenario> runs;
+  for (const RunSpec& spec : base.scenario->runs) {
+    LoadOptions o = options;
+    o.run = spec.name;
+    LoadResult r = load_scenario(file, o);
+    for (ScenarioProblem& p : r.problems) {
+      // A problem of the file itself shows once, not once per run.
+      ScenarioProblem without = p;
+      without.run.clear();
+      if (seen.count(without.to_string())) continue;
+      out.problems.push_back(std::move(p));
+    }
+    if (r.ok()) {
+      runs.push_back(std::move(*r.scenario));
+    } else {
+      failed = true;
+    }
+  }
+  if (!failed) out.scenarios = std::move(runs);
+  return out;
 }
 
 }  // namespace smlc::scenario

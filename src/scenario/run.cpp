@@ -57,6 +57,34 @@ sim::SimulationSpec simulation_spec(const Scenario& s) {
   spec.divergence.bound_um = s.divergence_bound_um;
   spec.divergence.factor = s.divergence_bound_factor;
   spec.seed = s.seed;
+  // [[events]]: the simulator applies each before the tick it falls on, between blocks.
+  for (const EventConfig& e : s.events) {
+    sim::SimEvent ev;
+    ev.tick = e.tick;
+    ev.value = e.value;
+    if (e.kind == "sensor_dropout") {
+      ev.action = sim::EventAction::kMeasurementDropout;
+      ev.count = e.samples;
+    } else if (e.kind == "measurement_glitch") {
+      ev.action = sim::EventAction::kMeasurementOutlier;
+    } else if (e.kind == "actuator_limit") {
+      ev.action = sim::EventAction::kSetActuatorLimit;
+    } else if (e.kind == "disturbance_scale") {
+      ev.action = sim::EventAction::kScaleDisturbance;
+    } else if (e.kind == "disturbance_phase_jump") {
+      ev.action = sim::EventAction::kDisturbancePhaseJump;
+    } else if (e.kind == "disturbance_frequency") {
+      ev.action = sim::EventAction::kSetDisturbanceFrequency;
+    } else if (e.kind == "controller_period") {
+      ev.action = sim::EventAction::kSetControllerPeriod;
+      for (std::size_t i = 0; i < s.controllers.size(); ++i) {
+        if (s.controllers[i].name == e.controller) ev.index = static_cast<int>(i);
+      }
+    } else {
+      throw std::invalid_argument("events: unknown kind \"" + e.kind + "\"");
+    }
+    spec.events.push_back(ev);
+  }
   return spec;
 }
 

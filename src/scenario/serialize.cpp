@@ -119,6 +119,29 @@ ojson resolved_tree(const Scenario& s) {
     g["boundary_layer"] = k.boundary_layer;
     g["leakage_per_s"] = k.leakage_per_s;
   }
+  if (!s.events.empty()) {
+    ojson& ev = o["events"];
+    ev = ojson::array();
+    for (const EventConfig& e : s.events) {
+      ojson t;
+      t["kind"] = e.kind;
+      if (e.time_s) t["time_s"] = *e.time_s;
+      if (e.time_periods) t["time_periods"] = *e.time_periods;
+      const std::string vkey(event_value_key(e.kind));
+      if (vkey == "samples") {
+        t[vkey] = e.samples;
+      } else {
+        t[vkey] = e.value;
+      }
+      if (!e.controller.empty()) t["controller"] = e.controller;
+      ev.push_back(t);
+    }
+  }
+  if (!s.runs.empty()) {
+    ojson& rs = o["runs"];
+    rs = ojson::array();
+    for (const RunSpec& r : s.runs) rs.push_back({{"name", r.name}, {"set", r.set}});
+  }
   return o;
 }
 
@@ -165,9 +188,13 @@ std::string toml_value(const nlohmann::ordered_json& v) {
   return "\"?\"";
 }
 
+bool array_of_tables(const nlohmann::ordered_json& v) {
+  return v.is_array() && !v.empty() && v.front().is_object();
+}
+
 void toml_table(std::ostringstream& o, const nlohmann::ordered_json& t, const std::string& path) {
   for (const auto& [k, v] : t.items()) {
-    if (!v.is_object()) o << k << " = " << toml_value(v) << "\n";
+    if (!v.is_object() && !array_of_tables(v)) o << k << " = " << toml_value(v) << "\n";
   }
   for (const auto& [k, v] : t.items()) {
     if (!v.is_object()) continue;
@@ -176,6 +203,14 @@ void toml_table(std::ostringstream& o, const nlohmann::ordered_json& t, const st
     for (const auto& [k2, v2] : v.items()) has_values = has_values || !v2.is_object();
     if (has_values) o << "\n[" << sub << "]\n";
     toml_table(o, v, sub);
+  }
+  // [[events]], [[runs]] last (the reproduce layer reads [[runs]] as the file's tail).
+  for (const auto& [k, v] : t.items()) {
+    if (!array_of_tables(v)) continue;
+    for (const auto& item : v) {
+      o << "\n[[" << (path.empty() ? k : path + "." + k) << "]]\n";
+      for (const auto& [k2, v2] : item.items()) o << k2 << " = " << toml_value(v2) << "\n";
+    }
   }
 }
 

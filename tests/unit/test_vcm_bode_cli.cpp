@@ -5,15 +5,19 @@
 
 #include <array>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "smlc/lti/lti.hpp"
 #include "smlc/plant/vcm.hpp"
+#include "smlc/scenario/run.hpp"
+#include "smlc/scenario/scenario.hpp"
 
 namespace {
 
@@ -171,4 +175,132 @@ TEST(BodeCli, BadInputExitsWithUsageError) {
   r = run("bode --method fancy --sample-rate-hz 1000");
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.out.find("method = \"fancy\""), std::string::npos) << r.out;
+}
+
+// smlc bode --scenario FILE --response R: the loop of a scenario's controller, checked against
+// L(z) = C(z) z^-D P(z) evaluated here from its parts: the plant's frequency response (the
+// library's, on the scenario's discrete plant) times C(e^{jw dt}) written out from the pinned
+// discrete PD law u = -K((1 - z^-1)/dt + Lambda) e (DESIGN.md section 2), times the sensor
+// delay z^-D.
+TEST(BodeCli, ScenarioLoopEqualsPlantTimesController) {
+  const auto dir = temp_dir();
+  const auto file = dir / "loop.toml";
+  {
+    std::ofstream o(file);
+    o << "sample_rate_hz = 20000\n[sensor]\ndelay_samples = 2\n"
+         "[controllers.pd]\nK = 1.0e-5\nLambda = 700.0\n"
+         "[controllers.smlc]\nK = 2.0e-5\nLambda = 500.0\nKL = 0.02\nN = 20\n";
+  }
+  const double fs = 20000.0, dt = 1.0 / fs;
+  const std::vector<double> freqs = {30.0, 250.0, 1800.0, 7000.0};
+  const smlc::scenario::LoadResult lr = smlc::scenario::load_scenario(file);
+  ASSERT_TRUE(lr.ok()) << lr.problems_text();
+  smlc::scenario::Scenario no_delay = *lr.scenario;
+  no_delay.sensor.delay_samples = 0;
+  const smlc::StateSpace p = smlc::scenario::loop_plant(no_delay);
+  smlc::Vector f(4);
+  for (int i = 0; i < 4; ++i) f(i) = freqs[static_cast<size_t>(i)];
+  const smlc::ComplexVector pz = smlc::frequency_response(p, f);
+  const std::complex<double> j(0.0, 1.0);
+  for (const auto& [name, K, Lambda] :
+       {std::tuple{"pd", 1.0e-5, 700.0}, std::tuple{"smlc", 2.0e-5, 500.0}}) {
+    const CliRun r = run("bode --scenario " + file.string() + " --response loop --controller " +
+                         name + " --freq-hz 30,250,1800,7000");
+    ASSERT_EQ(r.rc, 0) << r.out;
+    const Csv c = parse(r.out);
+    EXPECT_EQ(c.header, "f_hz,re,im,mag_db,phase_deg");
+    ASSERT_EQ(c.rows.size(), 4u);
+    for (int i = 0; i < 4; ++i) {
+      const std::complex<double> zi = std::exp(-j * 2.0 * M_PI * freqs[size_t(i)] * dt);  // z^-1
+      const std::complex<double> cz = K * ((1.0 - zi) / dt + Lambda);
+      const std::complex<double> l = cz * zi * zi * pz(i);
+      const auto& row = c.rows[size_t(i)];
+      // Two evaluation paths of the same rational function (a series state space against a
+      // product of responses): agreement to round-off of a ~10-state model, 1e-9 relative.
+      EXPECT_NEAR(row[1], l.real(), 1e-9 * std::abs(l)) << name << " at " << freqs[size_t(i)];
+      EXPECT_NEAR(row[2], l.imag(), 1e-9 * std::abs(l)) << name << " at " << freqs[size_t(i)];
+    }
+    // Sensitivity and complementary sensitivity from the same L: S = 1/(1+L), T = L/(1+L).
+    const Csv s =
+        parse(run("bode --scenario " + file.string() + " --response sensitivity --controller " +
+                  name + " --freq-hz 30,250,1800,7000")
+                  .out);
+    const Csv t =
+        parse(run("bode --scenario " + file.string() + " --response complementary --controller " +
+                  name + " --freq-hz 30,250,1800,7000")
+                  .out);
+    ASSERT_EQ(s.rows.size(), 4u);
+    ASSERT_EQ(t.rows.size(), 4u);
+    for (size_t i = 0; i < 4; ++i) {
+      const std::complex<double> l(c.rows[i][1], c.rows[i][2]);
+      const std::complex<double> sv = 1.0 / (1.0 + l), tv = l / (1.0 + l);
+      EXPECT_NEAR(s.rows[i][1], sv.real(), 1e-9 * std::abs(sv));  // as above
+      EXPECT_NEAR(s.rows[i][2], sv.imag(), 1e-9 * std::abs(sv));
+      EXPECT_NEAR(t.rows[i][1], tv.real(), 1e-9 * std::abs(tv));
+      EXPECT_NEAR(t.rows[i][2], tv.imag(), 1e-9 * std::abs(tv));
+    }
+  }
+  // The controller alone, and the plant with the sensor delay.
+  const Csv cc = parse(run("bode --scenario " + file.string() +
+                           " --response controller --controller pd --freq-hz 250")
+                           .out);
+  ASSERT_EQ(cc.rows.size(), 1u);
+  const std::complex<double> z1 = std::exp(-j * 2.0 * M_PI * 250.0 * dt);
+  const std::complex<double> c250 = 1.0e-5 * ((1.0 - z1) / dt + 700.0);
+  EXPECT_NEAR(cc.rows[0][1], c250.real(), 1e-12 * std::abs(c250));  // 2-state model: round-off
+  EXPECT_NEAR(cc.rows[0][2], c250.imag(), 1e-12 * std::abs(c250));
+  const Csv pp =
+      parse(run("bode --scenario " + file.string() + " --response plant --freq-hz 250").out);
+  ASSERT_EQ(pp.rows.size(), 1u);
+  const std::complex<double> pd = z1 * z1 * pz(1);
+  EXPECT_NEAR(pp.rows[0][1], pd.real(), 1e-9 * std::abs(pd));  // as the loop above
+  EXPECT_NEAR(pp.rows[0][2], pd.imag(), 1e-9 * std::abs(pd));
+  // Every controller: one file per controller with --out; PNGs likewise.
+  const CliRun all = run("bode --scenario " + file.string() + " --out " + (dir / "l.csv").string() +
+                         " --plot " + (dir / "l.png").string());
+  ASSERT_EQ(all.rc, 0) << all.out;
+  for (const char* n : {"l_pd.csv", "l_smlc.csv", "l_pd.png", "l_smlc.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / n)) << n;
+  }
+  EXPECT_EQ(parse(run("bode --scenario " + file.string() + " --controller pd").out).rows.size(),
+            200u);  // the default grid
+  std::filesystem::remove_all(dir);
+}
+
+TEST(BodeCli, ScenarioErrorsNameTheFlag) {
+  const std::string ex =
+      std::string(SMLC_SOURCE_DIR) + "/scenarios/examples/vcm_60hz_pd_vs_smlc.toml";
+  CliRun r = run("bode --scenario " + ex + " --response lop --controller pd");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("--response = \"lop\": must be one of plant, controller, loop"),
+            std::string::npos)
+      << r.out;
+  r = run("bode --scenario " + ex + " --controller pdd");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("--controller \"pdd\": no such controller (the scenario has pd, smlc)"),
+            std::string::npos)
+      << r.out;
+  r = run("bode --scenario " + ex);
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("has 2 controllers (pd, smlc): name one with --controller NAME"),
+            std::string::npos)
+      << r.out;
+  r = run("bode --scenario " + ex + " --controller pd --sample-rate-hz 1000");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("leave out --plant, --sample-rate-hz"), std::string::npos) << r.out;
+  r = run("bode --scenario " + ex + " --controller pd --freq-hz 60000");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("--freq-hz value 60000: must be finite and > 0 Hz and <= the Nyquist "
+                       "frequency 50000 Hz"),
+            std::string::npos)
+      << r.out;
+  r = run("bode --plant vcm --response loop");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("--response: applies to a scenario only"), std::string::npos) << r.out;
+  r = run("bode --scenario /nonexistent.toml --controller pd");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("/nonexistent.toml: no such file"), std::string::npos) << r.out;
+  r = run("bode --scenario " + ex + " --controller pd --set controllers.pd.K=-1");
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find("controllers.pd.K = -1"), std::string::npos) << r.out;
 }

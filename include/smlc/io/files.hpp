@@ -29,7 +29,8 @@ void ensure_directory(const std::filesystem::path& dir);
 /// Runs `/usr/bin/python3 <data_dir>/scripts/<script> args...` (the Debian interpreter, which has
 /// numpy, scipy and matplotlib). The PNG it writes goes through a temporary name too: pass the
 /// final path; the script is given a temporary path that is renamed on success. Throws
-/// std::runtime_error with the script's stderr when it fails.
+/// std::runtime_error with the script's last output line when it fails, its whole output kept
+/// in <png_out>.log.
 void run_plot_script(const std::string& script, const std::vector<std::string>& args,
                      const std::filesystem::path& png_out);
 

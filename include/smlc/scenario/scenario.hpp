@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "smlc/control/problem.hpp"
@@ -29,6 +30,7 @@ struct ScenarioProblem {
   std::string file;  ///< the scenario file, "--set", or a plant file
   int line = 0;      ///< 1-based, 0 = unknown
   int column = 0;
+  std::string run{};  ///< the [[runs]] entry it belongs to ("" = the file itself)
   [[nodiscard]] bool is_error() const noexcept {
     return problem.severity == Problem::Severity::kError;
   }
@@ -79,6 +81,30 @@ struct RecordConfig {
   std::int64_t decimation = 1;
 };
 
+/// One [[events]] entry: a change applied before the tick it falls on (the simulator's
+/// SimEvent; docs/scenario.md lists the kinds and their keys). Real-time: no.
+struct EventConfig {
+  /// sensor_dropout | measurement_glitch | actuator_limit | disturbance_scale |
+  /// disturbance_phase_jump | disturbance_frequency | controller_period
+  std::string kind;
+  std::optional<double> time_s;        ///< when, in seconds ...
+  std::optional<double> time_periods;  ///< ... or in disturbance periods 1/f0 (one is given)
+  std::int64_t tick = 0;               ///< resolved: the first tick at or after the time
+  std::int64_t samples = 1;            ///< sensor_dropout: NaN measurements, samples
+  double value = 0;        ///< size_um | limit_a | factor | phase_rad | f0_hz | period_s by kind
+  std::string controller;  ///< controller_period: one learning controller ("" = all)
+};
+
+/// The parameter key of an event kind ("samples" for sensor_dropout, "size_um" for
+/// measurement_glitch, ...); "" for an unknown kind.
+[[nodiscard]] std::string_view event_value_key(std::string_view kind) noexcept;
+
+/// One [[runs]] entry: the scenario with the `set` overrides ("key=value", as --set) applied.
+struct RunSpec {
+  std::string name;  ///< the run's folder
+  std::vector<std::string> set;
+};
+
 /// A fully resolved, validated scenario.
 struct Scenario {
   std::string name;
@@ -96,7 +122,10 @@ struct Scenario {
   double actuator_saturation_a = 0;
   std::vector<ControllerConfig> controllers;  ///< in name order
   RecordConfig record;
-  std::string source_file;  ///< the file it was read from ("" for none)
+  std::vector<EventConfig> events;  ///< [[events]], in file order
+  std::vector<RunSpec> runs;        ///< [[runs]] (empty: the file is one run)
+  std::string run;                  ///< the [[runs]] entry this is ("" = the file itself)
+  std::string source_file;          ///< the file it was read from ("" for none)
 
   [[nodiscard]] double period_s() const noexcept { return 1.0 / disturbance.f0_hz; }
   [[nodiscard]] double sample_time_s() const noexcept { return 1.0 / sample_rate_hz; }
@@ -118,6 +147,9 @@ struct LoadResult {
 struct LoadOptions {
   std::vector<std::string> overrides;  ///< "key=value" (--set), applied in order
   bool check_closed_loop = true;       ///< build the plant and check each loop's stability
+  /// A [[runs]] entry of the file: its `set` overrides are applied before `overrides`, the
+  /// result's `run` is its name and `runs` is empty. "" = the file itself.
+  std::string run;
 };
 
 /// Loads a TOML scenario, or a JSON one (a summary.json, whose "config" is used, or a bare
@@ -129,6 +161,21 @@ struct LoadOptions {
 [[nodiscard]] LoadResult load_scenario_text(const std::string& text, const std::string& file_label,
                                             const std::filesystem::path& base_dir,
                                             const LoadOptions& options = {}, bool json = false);
+
+/// Every run of a scenario file: its [[runs]] entries (each the file with the run's `set`
+/// applied, then the command line's overrides), or the file itself when it has none.
+struct RunsLoadResult {
+  std::vector<Scenario> scenarios;  ///< one per run, in file order; empty on any error
+  std::vector<RunSpec> runs;        ///< the file's [[runs]] (empty: the file is one run)
+  /// Every problem: the file's own, then each run's that the file does not already have.
+  std::vector<ScenarioProblem> problems;
+  [[nodiscard]] bool ok() const noexcept { return !scenarios.empty(); }
+  [[nodiscard]] std::string problems_text() const;  ///< one per line
+};
+
+/// Loads the file and each of its runs (validating every one). Never throws for bad input.
+[[nodiscard]] RunsLoadResult load_scenario_runs(const std::filesystem::path& file,
+                                                const LoadOptions& options = {});
 
 /// The resolved configuration as JSON text (the `config` of summary.json, keys in table order,
 /// numbers in shortest round-trip form) and as TOML text (a scenario file). Both reload to the
