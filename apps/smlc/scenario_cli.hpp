@@ -17,9 +17,11 @@ inline void report_problems(const std::string& command, const std::string& file,
   std::size_t errors = 0;
   for (const auto& p : problems) errors += p.is_error();
   if (!ok) {
-    std::string msg = "smlc " + command + ": " + std::to_string(errors) +
-                      (errors == 1 ? " problem" : " problems") + " in " + file +
-                      ", nothing written:";
+    // Built with append (GCC 12's -Wrestrict misfires on "literal" + std::string).
+    std::string msg = "smlc ";
+    msg.append(command).append(": ").append(std::to_string(errors));
+    msg.append(errors == 1 ? " problem" : " problems").append(" in ").append(file);
+    msg.append(", nothing written:");
     for (const auto& p : problems) msg += "\n" + p.to_string();
     throw CliExit(2, msg);
   }

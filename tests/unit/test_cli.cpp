@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -129,6 +130,70 @@ TEST_F(Cli, EveryCommandHasHelpWithAnExample) {
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.out.find("Example: smlc " + std::string(c)), std::string::npos) << r.out;
   }
+}
+
+TEST_F(Cli, UnknownCommandIsNamed) {
+  const Result r = sh("smlc frobnicate --out x", dir_);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("smlc: unknown command \"frobnicate\" (the commands are bode, run, "),
+            std::string::npos)
+      << r.out;
+}
+
+// A plot script that fails: one line naming the plot, the script's last line and the log that
+// keeps its whole output; no traceback on the terminal.
+TEST_F(Cli, PlotFailureIsOneLineAndALog) {
+  fs::create_directories(dir_ / "data/scripts");
+  std::ofstream(dir_ / "data/scripts/plot_bode.py")
+      << "def f():\n    raise RuntimeError('no display for you')\nf()\n";
+  const Result r = sh("SMLC_DATA_DIR=data smlc bode --plant vcm --out b.csv --plot b.png", dir_);
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("smlc: failure: plot b.png failed (plot_bode.py): RuntimeError: no "
+                       "display for you; the script's output is in b.png.log"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("Traceback"), std::string::npos) << r.out;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+  const std::string log = smlc::io::read_text_file(dir_ / "b.png.log");
+  EXPECT_NE(log.find("Traceback"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(dir_ / "b.png"));
+}
+
+// A scenario with [[runs]]: validate says how many, run writes one folder per run (the results
+// contract of one run each) and a summary.json listing them.
+TEST_F(Cli, RunsOfAScenarioEachGetAFolder) {
+  const Result v = sh("smlc validate scenarios/fig8.toml", dir_);
+  EXPECT_EQ(v.code, 0) << v.out;
+  EXPECT_NE(v.out.find("ok: 5 runs (f0_1hz, f0_5hz, f0_10hz, f0_20hz, f0_50hz), each valid"),
+            std::string::npos)
+      << v.out;
+  const Result r =
+      sh("smlc run scenarios/fig8.toml --out out/fig8 --no-plots --no-analysis "
+         "--set duration_periods=4",
+         dir_);
+  ASSERT_EQ(r.code, 0) << r.out;
+  for (const char* run : {"f0_1hz", "f0_5hz", "f0_10hz", "f0_20hz", "f0_50hz"}) {
+    for (const char* f : {"summary.json", "timeseries.csv", "psd.csv", "fig8.mat"}) {
+      EXPECT_TRUE(fs::exists(dir_ / "out/fig8" / run / f)) << run << "/" << f;
+    }
+  }
+  const std::string top = smlc::io::read_text_file(dir_ / "out/fig8/summary.json");
+  EXPECT_NE(top.find("\"runs\": ["), std::string::npos);
+  EXPECT_NE(top.find("\"overrides\": ["), std::string::npos);
+  EXPECT_NE(top.find("\"disturbance.f0_hz=50\""), std::string::npos);
+  // A run's summary.json reruns that run to the same bytes.
+  ASSERT_EQ(
+      sh("smlc run out/fig8/f0_5hz/summary.json --out again --no-plots --no-analysis", dir_).code,
+      0);
+  EXPECT_EQ(smlc::io::read_text_file(dir_ / "again/timeseries.csv"),
+            smlc::io::read_text_file(dir_ / "out/fig8/f0_5hz/timeseries.csv"));
+  // A bad value set by one run: exit 2, the run named, nothing written.
+  const Result bad =
+      sh("smlc run scenarios/fig8.toml --out out/bad --set record.decimation=0", dir_);
+  EXPECT_EQ(bad.code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("--set: record.decimation = 0: must be >= 1"), std::string::npos)
+      << bad.out;
+  EXPECT_FALSE(fs::exists(dir_ / "out/bad"));
 }
 
 TEST_F(Cli, ExamplesInDocsRun) {

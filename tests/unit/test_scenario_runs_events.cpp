@@ -89,7 +89,7 @@ TEST(ScenarioRuns, ProblemsNameTheRunAndItsKey) {
   // A valid file whose run sets a bad value: the message has the run and the set's position.
   all = problems(base + "[[runs]]\nname = \"big_n\"\nset = [\"controllers.smlc.N=4000\"]\n");
   expect_has(all, "p.toml:18:1: run big_n: controllers.smlc.N = 4000: must be <= T/dt");
-  all = problems(base + "runs = 3\n");
+  all = problems("runs = 3\n" + base);  // a top-level key: before the first table
   expect_has(all, "runs = 3: must be an array of tables ([[runs]] sections)");
 }
 
