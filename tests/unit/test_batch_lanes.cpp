@@ -179,6 +179,9 @@ TEST(Lanes, LtiStepperPerLaneMatrices) {
       one[l].step(u[l]);
       ASSERT_TRUE(same_bits(lanes.output_state_only(0)[l], one[l].output_state_only(0)))
           << "k=" << k << " lane " << l;
+      // The output prediction the harnesses read (its C A, C B rows formed per lane at init).
+      ASSERT_TRUE(same_bits(lanes.predicted_output()[l], one[l].predicted_output()))
+          << "k=" << k << " lane " << l;
     }
   }
 }

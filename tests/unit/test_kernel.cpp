@@ -432,4 +432,47 @@ TEST(LtiStepper, RefusesMismatchedShapesAndStepsASingleInput) {
   EXPECT_EQ(lti.output(0, &u), 3.5);  // C x + D u
 }
 
+// The table path runs code compiled for 1..8 active shape functions, with a contiguous and a
+// wrapping window, and the run-time count beyond 8: for every count, for N smaller than the
+// window (indices wrapping twice), with the lead, leakage and a limit, the table controller
+// gives the closed form's bits (the closed form runs the run-time path), sample for sample.
+TEST(Window, EveryActiveCountGivesTheClosedFormBits) {
+  for (int n : {3, 25}) {
+    for (double sp_over_h : {0.0, 0.5, 1.5, 3.0, 3.5, 4.5, 6.0, 7.5, 9.0}) {
+      if (sp_over_h > n) continue;  // sp <= T (check_config)
+      for (int lead : {0, 5}) {
+        smlc::SmlcConfig cfg;
+        cfg.K = 2e-5;
+        cfg.Lambda = 2000.0;
+        cfg.Q = 1e-4;
+        cfg.KL = 0.05;
+        cfg.N = n;
+        cfg.period_s = 1.0 / 60.0;
+        cfg.sp_s = sp_over_h * cfg.period_s / n;
+        cfg.lead_samples = lead;
+        cfg.leakage_per_s = 3.0;
+        cfg.u_limit_a = 0.5;
+        smlc::SlidingModeLearningController<double> table, closed;
+        ASSERT_EQ(table.init(cfg, 1e-5), smlc::InitStatus::kOk);
+        cfg.max_table_entries = 0;
+        ASSERT_EQ(closed.init(cfg, 1e-5), smlc::InitStatus::kOk);
+        ASSERT_TRUE(table.uses_table());
+        ASSERT_FALSE(closed.uses_table());
+        for (int k = 0; k < 3000; ++k) {
+          const double e = 30.0 * std::sin(0.003 * k) + 3.0 * std::cos(0.0173 * k);
+          const auto a = table.step(e);
+          const auto b = closed.step(e);
+          ASSERT_EQ(std::memcmp(&a.u, &b.u, sizeof a.u), 0)
+              << "N=" << n << " sp/h=" << sp_over_h << " lead=" << lead << " k=" << k;
+          ASSERT_EQ(a.status, b.status) << "k=" << k;
+        }
+        ASSERT_EQ(std::memcmp(table.coefficients().data(), closed.coefficients().data(),
+                              table.coefficients().size_bytes()),
+                  0)
+            << "N=" << n << " sp/h=" << sp_over_h << " active " << table.active_count();
+      }
+    }
+  }
+}
+
 }  // namespace

@@ -1,7 +1,9 @@
 // DiscreteLtiStepper's documented summation order (lti_stepper.hpp): row products as a pairwise
 // tree split at the largest power of two below the length, then the input terms in order; the
-// unrolled sizes (1..16) and the run-time fallback give the same bits; and the stepper agrees
-// with a long-double reference of x <- A x + B u, y = C x to a stated tolerance.
+// unrolled sizes (1..16) and the run-time fallback give the same bits; the output prediction
+// (C A) x + (C B) u follows its documented order and reads C x after the state is set from
+// outside; and the stepper agrees with a long-double reference of x <- A x + B u, y = C x (and
+// the prediction with C x of the next state) to a stated tolerance.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -132,6 +134,76 @@ TEST(LtiStepperOrder, AgreesWithALongDoubleReference) {
       }
       x = nx;
       lti.step(u);
+    }
+  }
+}
+
+// The prediction row: (C A)_j and (C B)_j formed at init as tree sums over i of C(0, i) A(i, j)
+// (B(i, j)); the prediction made by step() is the tree over j of (C A)_j x_j, then + (C B)_j u_j
+// in input order, bit for bit, for the unrolled sizes and the run-time path.
+TEST(LtiStepperPrediction, FollowsTheDocumentedOrderBitForBit) {
+  for (int n : {1, 2, 3, 5, 9, 16, 17, 20}) {
+    const System s = random_system(n, 11u * static_cast<unsigned>(n));
+    smlc::DiscreteLtiStepper<double, 24, 2, 2> lti;
+    ASSERT_TRUE(lti.init(s.a, s.b, s.c, s.d));
+    std::array<double, 24> ca{};
+    std::array<double, 2> cb{};
+    for (int j = 0; j < n; ++j) {
+      ca[j] = smlc::detail::lti_tree_sum([&](int i) { return s.c(0, i) * s.a(i, j); }, 0, n);
+    }
+    for (int j = 0; j < 2; ++j) {
+      cb[j] = smlc::detail::lti_tree_sum([&](int i) { return s.c(0, i) * s.b(i, j); }, 0, n);
+    }
+    for (int k = 0; k < 50; ++k) {
+      const double u[2] = {std::sin(0.2 * k), std::cos(0.3 * k)};
+      const std::array<double, 24> x = lti.state();
+      double want = smlc::detail::lti_tree_sum([&](int j) { return ca[j] * x[j]; }, 0, n);
+      want = want + cb[0] * u[0];
+      want = want + cb[1] * u[1];
+      lti.step(u);
+      const double got = lti.predicted_output();
+      ASSERT_EQ(std::memcmp(&got, &want, sizeof want), 0) << "n = " << n << " k = " << k;
+    }
+  }
+}
+
+// Before the first step, after reset() and after a write access to state(), the harness reads
+// C x of the state as set (there is no prediction for a state the stepper did not make).
+TEST(LtiStepperPrediction, ReadsCxOfAStateSetFromOutside) {
+  const System s = random_system(9, 5u);
+  smlc::DiscreteLtiStepper<double, 16, 2, 2> lti;
+  ASSERT_TRUE(lti.init(s.a, s.b, s.c, s.d));
+  const double zero = lti.predicted_output();
+  EXPECT_EQ(zero, 0.0);
+  for (int i = 0; i < 9; ++i) lti.state()[i] = 0.1 * (i + 1);
+  double cx = lti.output_state_only(0);
+  double got = lti.predicted_output();
+  EXPECT_EQ(std::memcmp(&got, &cx, sizeof cx), 0);
+  const double u[2] = {0.5, -0.25};
+  lti.step(u);
+  lti.step(u);
+  lti.state()[3] = 2.0;  // a restored state: the prediction of the old state is void
+  cx = lti.output_state_only(0);
+  got = lti.predicted_output();
+  EXPECT_EQ(std::memcmp(&got, &cx, sizeof cx), 0);
+  lti.step(u);
+  lti.reset();
+  EXPECT_EQ(lti.predicted_output(), 0.0);
+}
+
+// The prediction is C x of the new state up to rounding: over 500 steps of random systems of
+// 1..20 states, |prediction - C x| stays below 1e-12 (|x|, |y| are O(10) here: a few hundred
+// roundings of O(10) values in double are ~1e-13; a wrong row or a missing input term is O(0.1)).
+TEST(LtiStepperPrediction, AgreesWithCxOfTheNextState) {
+  for (int n = 1; n <= 20; ++n) {
+    const System s = random_system(n, 300u + static_cast<unsigned>(n));
+    smlc::DiscreteLtiStepper<double, 24, 2, 2> lti;
+    ASSERT_TRUE(lti.init(s.a, s.b, s.c, s.d));
+    for (int k = 0; k < 500; ++k) {
+      const double u[2] = {std::sin(0.1 * k), std::cos(0.37 * k)};
+      lti.step(u);
+      EXPECT_NEAR(lti.predicted_output(), lti.output_state_only(0), 1e-12)
+          << "n = " << n << " k = " << k;
     }
   }
 }

@@ -6,10 +6,14 @@
 
 namespace smlc::lanes {
 
-/// sgn with sgn(0) = 0 (DESIGN.md section 2); a signed zero stays zero.
+/// sgn with sgn(0) = 0 (DESIGN.md section 2); a signed zero stays zero (+0, as does NaN).
+/// Written as two selects of constants, which compile to compare-and-mask instructions: no
+/// branch on the sign of s and no integer-to-float conversion on the controller's serial path
+/// (the same values as (x > 0) - (x < 0) converted to T).
 template <typename T>
 constexpr T sign(T x) noexcept {
-  return static_cast<T>((x > T(0)) - (x < T(0)));
+  const T pos = x > T(0) ? T(1) : T(0);
+  return x < T(0) ? T(-1) : pos;
 }
 
 /// sat(x) = clamp(x, -1, 1): the boundary-layer replacement of sgn.

@@ -12,9 +12,21 @@
 ///     range is 0. For n = 9: (((p0+p1)+(p2+p3))+((p4+p5)+(p6+p7)))+p8.
 ///   - the input terms are then added in order: ((r + b0 u0) + b1 u1) ...; the same for D u.
 /// The tree shortens the dependency chain of y = C x from n additions to ceil(log2 n) and lets
-/// the A x part of the update run while the controller computes u. State counts 1..16 are
-/// dispatched (a switch on n, taken at every call but always the same way) to code unrolled
-/// for that n; larger MaxStates fall back to the same tree order with a run-time length.
+/// the A x part of the update run while the controller computes u.
+///
+/// Output prediction (predicted_output()): step() also forms the next sample's output 0 as
+///   q[k+1] = (C A) x[k] + (C B) u[k]
+/// (the strictly proper part, C x[k+1] in exact arithmetic), as one more row of the update with
+/// the same order: the tree over the row (C A)_j x_j, then the input terms (C B)_j u_j in order.
+/// The rows C A and C B are formed once at init() in Scalar arithmetic, each entry the tree sum
+/// over i of C(0, i) A(i, j) (resp. B(i, j)). Only the term (C B) u of q[k+1] waits for u[k], so
+/// a closed loop reading q from the prediction has one multiply and one add between u[k] and
+/// q[k+1] instead of the input terms and the whole C x tree. The prediction differs from C x
+/// in the last bits (another rounding of the same sum); it is the output a harness reads
+/// (sim::LtiPlant, the batched engine) once the stepper has stepped; after init(), reset() or
+/// a write access to state() the stepper reads C x itself until the next step(). State counts 1..16
+/// are dispatched (a switch on n, taken at every call but always the same way) to code unrolled for
+/// that n; larger MaxStates fall back to the same tree order with a run-time length.
 #include <array>
 #include <cstddef>
 
@@ -31,7 +43,7 @@ constexpr int lti_tree_split(int len) noexcept {
 
 /// Pairwise-tree sum of term(j) over j in [Lo, Hi) (the order in the header comment).
 template <int Lo, int Hi, typename Term>
-inline auto lti_tree_sum(const Term& term) noexcept {
+[[gnu::always_inline]] inline auto lti_tree_sum(const Term& term) noexcept {
   if constexpr (Hi - Lo <= 1) {
     static_assert(Hi - Lo == 1, "an empty range has no terms");
     return term(Lo);
@@ -51,7 +63,8 @@ inline auto lti_tree_sum(const Term& term, int lo, int hi) noexcept {
 
 /// Elementwise sum of two arrays over the first n entries (what the compiler vectorises).
 template <int N, typename Scalar, std::size_t M>
-inline void lti_add_into(std::array<Scalar, M>& a, const std::array<Scalar, M>& b) noexcept {
+[[gnu::always_inline]] inline void lti_add_into(std::array<Scalar, M>& a,
+                                                const std::array<Scalar, M>& b) noexcept {
   for (int i = 0; i < N; ++i) a[i] = a[i] + b[i];
 }
 
@@ -88,11 +101,23 @@ class DiscreteLtiStepper {
       for (int j = 0; j < n; ++j) c_[i][j] = Scalar(c(i, j));
       for (int j = 0; j < m; ++j) d_[i][j] = Scalar(d(i, j));
     }
+    // Row n of the update: the prediction row C A and its input terms C B (output 0).
+    if (n > 0) {
+      for (int j = 0; j < n; ++j) {
+        at_[j][n] = detail::lti_tree_sum([&](int i) { return c_[0][i] * at_[j][i]; }, 0, n);
+      }
+      for (int j = 0; j < m; ++j) {
+        bt_[j][n] = detail::lti_tree_sum([&](int i) { return c_[0][i] * bt_[j][i]; }, 0, n);
+      }
+    }
     reset();
     return true;
   }
 
-  void reset() noexcept { x_.fill(Scalar(0)); }
+  void reset() noexcept {
+    x_.fill(Scalar(0));
+    predicted_ = false;
+  }
 
   /// y = C x + D u for output i (C x in the tree order of the header, then D u in order).
   [[nodiscard]] Scalar output(int i, const Scalar* u) const noexcept {
@@ -105,7 +130,14 @@ class DiscreteLtiStepper {
     return dispatch([&]<int N>() { return row_dot<N>(c_[i]); });
   }
 
-  /// x <- A x + B u.
+  /// Output 0's strictly proper part as the harness reads it: the prediction (C A) x + (C B) u
+  /// made by the last step() (header comment), or C x (output_state_only(0)) when the state was
+  /// set since (init, reset, write access to state()). Real-time: yes.
+  [[nodiscard]] Scalar predicted_output() const noexcept {
+    return predicted_ ? y_next_ : output_state_only(0);
+  }
+
+  /// x <- A x + B u (and the prediction of output 0 for the new x, see predicted_output()).
   void step(const Scalar* u) noexcept {
     dispatch([&]<int N>() {
       step_n<N>(u);
@@ -122,7 +154,11 @@ class DiscreteLtiStepper {
   [[nodiscard]] int states() const noexcept { return n_; }
   [[nodiscard]] int inputs() const noexcept { return m_; }
   [[nodiscard]] int outputs() const noexcept { return p_; }
-  [[nodiscard]] std::array<Scalar, MaxStates>& state() noexcept { return x_; }
+  /// Write access to x: the next predicted_output() reads C x of the state written here.
+  [[nodiscard]] std::array<Scalar, MaxStates>& state() noexcept {
+    predicted_ = false;
+    return x_;
+  }
   [[nodiscard]] const std::array<Scalar, MaxStates>& state() const noexcept { return x_; }
 
  private:
@@ -133,7 +169,7 @@ class DiscreteLtiStepper {
   // When every size is unrolled (MaxStates <= 16) the last size takes the rest (init() keeps
   // n_ <= MaxStates), so no run-time path is compiled (GCC cannot see that bound there).
   template <int N = 0, typename F>
-  auto dispatch(F&& f) const noexcept {
+  [[gnu::always_inline]] auto dispatch(F&& f) const noexcept {
     if constexpr (N == kUnrolled && kUnrolled == MaxStates) {
       return f.template operator()<N>();
     } else if constexpr (N > kUnrolled) {
@@ -146,7 +182,8 @@ class DiscreteLtiStepper {
 
   // Row i of C times x in the tree order.
   template <int N>
-  [[nodiscard]] Scalar row_dot(const std::array<Scalar, MaxStates>& row) const noexcept {
+  [[nodiscard, gnu::always_inline]] Scalar row_dot(
+      const std::array<Scalar, MaxStates>& row) const noexcept {
     const auto term = [&](int j) { return row[j] * x_[j]; };
     if constexpr (N == 0) {
       return Scalar(0);
@@ -157,49 +194,60 @@ class DiscreteLtiStepper {
     }
   }
 
-  // A x for all rows at once, column by column: element i of the result is row i's tree sum
-  // (the same operations per element as row_dot; the elementwise form vectorises across rows).
+  static constexpr int kRows = MaxStates + 1;  // the n state rows and the prediction row
+  using Column = std::array<Scalar, kRows>;
+
+  // A x for all rows at once (rows 0..N-1, and row N: the prediction row C A), column by
+  // column: element i of the result is row i's tree sum (the same operations per element as
+  // row_dot; the elementwise form vectorises across rows).
   template <int N, int Lo, int Hi>
-  [[nodiscard]] std::array<Scalar, MaxStates> a_times_x() const noexcept {
-    std::array<Scalar, MaxStates> r{};  // zeroed: entries >= N are never read, but returned
+  [[nodiscard, gnu::always_inline]] Column a_times_x() const noexcept {
+    Column r{};  // zeroed: entries > N are never read, but returned
     if constexpr (Hi - Lo == 1) {
-      for (int i = 0; i < N; ++i) r[i] = at_[Lo][i] * x_[Lo];
+      for (int i = 0; i <= N; ++i) r[i] = at_[Lo][i] * x_[Lo];
     } else {
       constexpr int kMid = Lo + detail::lti_tree_split(Hi - Lo);
       r = a_times_x<N, Lo, kMid>();
-      detail::lti_add_into<N>(r, a_times_x<N, kMid, Hi>());
+      detail::lti_add_into<N + 1>(r, a_times_x<N, kMid, Hi>());
     }
     return r;
   }
 
   template <int N>
-  void step_n(const Scalar* u) noexcept {
-    std::array<Scalar, MaxStates> nx;
+  [[gnu::always_inline]] void step_n(const Scalar* u) noexcept {
     if constexpr (N == 0) {
       return;
     } else if constexpr (N == kRuntime) {
-      for (int i = 0; i < n_; ++i) {
+      Column nx{};  // zeroed: GCC cannot see that n_ > kUnrolled here (-Wmaybe-uninitialized)
+      for (int i = 0; i <= n_; ++i) {
         nx[i] = detail::lti_tree_sum([&](int j) { return at_[j][i] * x_[j]; }, 0, n_);
       }
       for (int j = 0; j < m_; ++j) {
-        for (int i = 0; i < n_; ++i) nx[i] = nx[i] + bt_[j][i] * u[j];
+        for (int i = 0; i <= n_; ++i) nx[i] = nx[i] + bt_[j][i] * u[j];
       }
       for (int i = 0; i < n_; ++i) x_[i] = nx[i];
+      y_next_ = nx[n_];
     } else {
-      nx = a_times_x<N, 0, N>();
+      Column nx = a_times_x<N, 0, N>();
       for (int j = 0; j < m_; ++j) {
-        for (int i = 0; i < N; ++i) nx[i] = nx[i] + bt_[j][i] * u[j];
+        for (int i = 0; i <= N; ++i) nx[i] = nx[i] + bt_[j][i] * u[j];
       }
       for (int i = 0; i < N; ++i) x_[i] = nx[i];
+      y_next_ = nx[N];
     }
+    predicted_ = true;
   }
 
   int n_ = 0, m_ = 1, p_ = 1;
-  std::array<std::array<Scalar, MaxStates>, MaxStates> at_{};  // A transposed: at_[j][i] = A(i, j)
-  std::array<std::array<Scalar, MaxStates>, MaxInputs> bt_{};  // B transposed: bt_[j][i] = B(i, j)
+  // A transposed, at_[j][i] = A(i, j) for i < n; at_[j][n] = (C A)(0, j), the prediction row.
+  std::array<Column, MaxStates> at_{};
+  // B transposed, bt_[j][i] = B(i, j) for i < n; bt_[j][n] = (C B)(0, j).
+  std::array<Column, MaxInputs> bt_{};
   std::array<std::array<Scalar, MaxStates>, MaxOutputs> c_{};
   std::array<std::array<Scalar, MaxInputs>, MaxOutputs> d_{};
   std::array<Scalar, MaxStates> x_{};
+  Scalar y_next_{};         // the prediction of output 0 for x_ (valid when predicted_)
+  bool predicted_ = false;  // false: x_ was set from outside since the last step()
 };
 
 }  // namespace smlc

@@ -29,8 +29,7 @@ inline Rational find_small_rational(double value, std::int64_t max_den = 1000,
   if (!(value > 0) || !std::isfinite(value)) return {0, 0};
   for (std::int64_t q = 1; q <= max_den; ++q) {
     const double p = std::round(value * static_cast<double>(q));
-    if (p >= 1 && p < 9.0e15 &&
-        std::abs(p / static_cast<double>(q) - value) <= rel_tol * value) {
+    if (p >= 1 && p < 9.0e15 && std::abs(p / static_cast<double>(q) - value) <= rel_tol * value) {
       return {static_cast<std::int64_t>(p), q};
     }
   }
@@ -107,8 +106,16 @@ class PhaseClock {
   /// Integer phase index in [0, P) when rational (the table row).
   [[nodiscard]] std::uint64_t residue() const noexcept { return residue_; }
   [[nodiscard]] std::uint64_t residue_before(std::uint64_t samples_back) const noexcept {
-    const std::uint64_t back = (samples_back % p_) * q_ % p_;
-    return residue_ >= back ? residue_ - back : residue_ + p_ - back;
+    return residue_back(residue_offset(samples_back));
+  }
+  /// The residue offset of `samples_back` samples, in [0, P) (for residue_back; setup: it
+  /// divides). 0 when not rational.
+  [[nodiscard]] std::uint64_t residue_offset(std::uint64_t samples_back) const noexcept {
+    return rational_ ? (samples_back % p_) * q_ % p_ : 0;
+  }
+  /// The residue `offset` (from residue_offset) earlier: no division. Real-time: yes.
+  [[nodiscard]] std::uint64_t residue_back(std::uint64_t offset) const noexcept {
+    return residue_ >= offset ? residue_ - offset : residue_ + p_ - offset;
   }
 
   /// Raw state, for saving and restoring the learned state.

@@ -115,6 +115,7 @@ class SlidingModeLearningController {
     boundary_layer_ = config.boundary_layer > 0;
     has_limit_ = config.u_limit_a > 0;
     lead_ = static_cast<std::uint64_t>(config.lead_samples);
+    lead_back_ = clock_.residue_offset(lead_);
     for (auto& sf : surface_) sf = SlidingSurface<Scalar>{};
     for (int lane = 0; lane < lanes::width_v<Scalar>; ++lane) set_gains(lane, config);
     fb_hold_.fill(Scalar(0));
@@ -158,53 +159,34 @@ class SlidingModeLearningController {
   /// One sample for n degrees of freedom: e in um, u out in A. Real-time: yes.
   /// With SIMD lanes every lane is a sample of its own run: a lane with a non-finite input takes
   /// the safe path below while the others run the law, selected per lane (same bits as scalar).
+  /// The z table path with 1..kUnrolledActive active shape functions runs code compiled for
+  /// that count (a switch, taken the same way at every call); the closed form and larger
+  /// windows run the same law with a run-time count. Both give the same bits.
   lanes::status_t<Scalar> step(const Vec& error_um, Vec& u_out, Vec* s_out = nullptr,
                                Vec* w_out = nullptr) noexcept {
-    Mask finite = lanes::is_finite(error_um[0]);
-    for (int d = 1; d < Dof; ++d) finite = finite & lanes::is_finite(error_um[d]);
-    Window now = window(false);
-    Vec w;
-    feedforward(now, w);
-    if (lanes::none(finite)) {
-      // Safe output: learned feedforward at the current phase, feedback held; state frozen
-      // (DESIGN.md section 4). The actuator limit still applies to the safe output.
-      for (int d = 0; d < Dof; ++d) {
-        u_out[d] = safe_output(w[d], d);
-        surface_[d].restart_derivative = true;
-        if (s_out) (*s_out)[d] = s_hold_[d];
-        if (w_out) (*w_out)[d] = w[d];
+    if (use_table_) {
+      switch (active_) {
+        case 1:
+          return step_impl<1>(error_um, u_out, s_out, w_out);
+        case 2:
+          return step_impl<2>(error_um, u_out, s_out, w_out);
+        case 3:
+          return step_impl<3>(error_um, u_out, s_out, w_out);
+        case 4:
+          return step_impl<4>(error_um, u_out, s_out, w_out);
+        case 5:
+          return step_impl<5>(error_um, u_out, s_out, w_out);
+        case 6:
+          return step_impl<6>(error_um, u_out, s_out, w_out);
+        case 7:
+          return step_impl<7>(error_um, u_out, s_out, w_out);
+        case 8:
+          return step_impl<8>(error_um, u_out, s_out, w_out);
+        default:
+          break;
       }
-      clock_.advance();
-      return lanes::make_status(Mask(false), Mask(false));
     }
-    Vec s;
-    std::array<typename SlidingSurface<Scalar>::Candidate, Dof> cand;
-    Mask saturated = false;
-    for (int d = 0; d < Dof; ++d) {
-      cand[d] = surface_[d].evaluate(error_um[d]);
-      s[d] = cand[d].s;
-      Scalar u = control_law(w[d], k_, s[d], q_, switching(s[d], inv_phi_, boundary_layer_));
-      if (has_limit_) {
-        const Mask over = u > limit_;
-        const Mask under = u < -limit_;
-        u = lanes::select(over, limit_, lanes::select(under, -limit_, u));
-        saturated = saturated | over | under;
-      }
-      // Lanes with a non-finite input (none for a scalar here) keep the safe path's values.
-      u_out[d] = lanes::select(finite, u, safe_output(w[d], d));
-      fb_hold_[d] = lanes::select(finite, u - w[d], fb_hold_[d]);
-      s_hold_[d] = lanes::select(finite, s[d], s_hold_[d]);
-      if (s_out) (*s_out)[d] = s_hold_[d];
-      if (w_out) (*w_out)[d] = w[d];
-    }
-    // With K_L = 0 and no leakage nothing is learned: skipping the update keeps the
-    // coefficients exactly zero even when s overflows (0 * inf would be NaN), so the SMLC
-    // stays bit-identical to the PD (DESIGN.md section 2).
-    const Mask learn = finite & !saturated & learning_;
-    if (lanes::any(learn)) adapt(lead_ == 0 ? now : window(true), s, learn);
-    for (int d = 0; d < Dof; ++d) surface_[d].commit(error_um[d], cand[d], saturated, finite);
-    clock_.advance();
-    return lanes::make_status(finite, saturated);
+    return step_impl<0>(error_um, u_out, s_out, w_out);
   }
 
   /// One sample, single degree of freedom. Real-time: yes.
@@ -312,6 +294,8 @@ class SlidingModeLearningController {
     return u;
   }
 
+  static constexpr int kUnrolledActive = 8;  // table windows with their own code: 1..8
+
   struct Window {
     int i0;          // wrapped index of the first active shape function
     const Value* z;  // table row (when table mode) or nullptr
@@ -319,51 +303,158 @@ class SlidingModeLearningController {
     long j0;         // unwrapped first index (closed form)
   };
 
+  // The law of step() for K active shape functions from the table (K = 1..kUnrolledActive), or
+  // any window, table or closed form (K = 0: count active_ at run time).
+  template <int K>
+  lanes::status_t<Scalar> step_impl(const Vec& error_um, Vec& u_out, Vec* s_out,
+                                    Vec* w_out) noexcept {
+    Mask finite = lanes::is_finite(error_um[0]);
+    for (int d = 1; d < Dof; ++d) finite = finite & lanes::is_finite(error_um[d]);
+    const Window now = window<K>(false);
+    Vec w;
+    feedforward<K>(now, w);
+    if (lanes::none(finite)) [[unlikely]] {
+      return step_nonfinite(w, u_out, s_out, w_out);
+    }
+    Vec s;
+    std::array<typename SlidingSurface<Scalar>::Candidate, Dof> cand;
+    Mask saturated = false;
+    for (int d = 0; d < Dof; ++d) {
+      cand[d] = surface_[d].evaluate(error_um[d]);
+      s[d] = cand[d].s;
+      Scalar u = control_law(w[d], k_, s[d], q_, switching(s[d], inv_phi_, boundary_layer_));
+      if (has_limit_) {
+        const Mask over = u > limit_;
+        const Mask under = u < -limit_;
+        u = lanes::select(over, limit_, lanes::select(under, -limit_, u));
+        saturated = saturated | over | under;
+      }
+      // Lanes with a non-finite input (none for a scalar here) keep the safe path's values.
+      u_out[d] = lanes::select(finite, u, safe_output(w[d], d));
+      fb_hold_[d] = lanes::select(finite, u - w[d], fb_hold_[d]);
+      s_hold_[d] = lanes::select(finite, s[d], s_hold_[d]);
+      if (s_out) (*s_out)[d] = s_hold_[d];
+      if (w_out) (*w_out)[d] = w[d];
+    }
+    // With K_L = 0 and no leakage nothing is learned: skipping the update keeps the
+    // coefficients exactly zero even when s overflows (0 * inf would be NaN), so the SMLC
+    // stays bit-identical to the PD (DESIGN.md section 2).
+    const Mask learn = finite & !saturated & learning_;
+    if (lanes::any(learn)) adapt<K>(lead_ == 0 ? now : window<K>(true), s, learn);
+    for (int d = 0; d < Dof; ++d) surface_[d].commit(error_um[d], cand[d], saturated, finite);
+    clock_.advance();
+    return lanes::make_status(finite, saturated);
+  }
+
+  // Safe output on a sample with no finite input (in any lane): learned feedforward at the
+  // current phase, feedback held; state frozen (DESIGN.md section 4). The actuator limit still
+  // applies to the safe output. Out of line: it is the rare path.
+  [[gnu::noinline]] lanes::status_t<Scalar> step_nonfinite(const Vec& w, Vec& u_out, Vec* s_out,
+                                                           Vec* w_out) noexcept {
+    for (int d = 0; d < Dof; ++d) {
+      u_out[d] = safe_output(w[d], d);
+      surface_[d].restart_derivative = true;
+      if (s_out) (*s_out)[d] = s_hold_[d];
+      if (w_out) (*w_out)[d] = w[d];
+    }
+    clock_.advance();
+    return lanes::make_status(Mask(false), Mask(false));
+  }
+
   [[nodiscard]] int wrap(long j) const noexcept {
     long r = j % n_;
     if (r < 0) r += n_;
     return static_cast<int>(r);
   }
 
+  // The window of the current sample, or of the sample lead_ earlier (lagged). K > 0: the
+  // table row (the lag's residue offset precomputed at init: no division per sample).
+  template <int K>
   [[nodiscard]] Window window(bool lagged) const noexcept {
-    if (use_table_) {
-      const std::uint64_t row = lagged ? clock_.residue_before(lead_) : clock_.residue();
-      return {row_first_[row], &table_[row * static_cast<std::size_t>(active_)], 0.0, 0};
+    if constexpr (K > 0) {
+      const std::uint64_t row = lagged ? clock_.residue_back(lead_back_) : clock_.residue();
+      return {row_first_[row], &table_[row * static_cast<std::size_t>(K)], 0.0, 0};
+    } else {
+      if (use_table_) {
+        const std::uint64_t row = lagged ? clock_.residue_back(lead_back_) : clock_.residue();
+        return {row_first_[row], &table_[row * static_cast<std::size_t>(active_)], 0.0, 0};
+      }
+      const double f = lagged ? clock_.fraction_before(lead_) : clock_.fraction();
+      const double x = f * static_cast<double>(n_);
+      const long j0 = basis::first_active(x, sp_over_h_);
+      return {wrap(j0), nullptr, x, j0};
     }
-    const double f = lagged ? clock_.fraction_before(lead_) : clock_.fraction();
-    const double x = f * static_cast<double>(n_);
-    const long j0 = basis::first_active(x, sp_over_h_);
-    return {wrap(j0), nullptr, x, j0};
   }
 
+  template <int K>
   [[nodiscard]] Scalar z_of(const Window& win, int a) const noexcept {
-    if (win.z) return win.z[a];
-    return Scalar(basis::z_at(win.x, win.j0 + a, sp_over_h_, norm_scale_));
+    if constexpr (K > 0) {
+      return Scalar(win.z[a]);
+    } else {
+      if (win.z) return win.z[a];
+      return Scalar(basis::z_at(win.x, win.j0 + a, sp_over_h_, norm_scale_));
+    }
   }
 
+  // w = sum over the window of c_i z_i, in window order (a = 0 first), from w = 0.
+  template <int K>
   void feedforward(const Window& win, Vec& w) const noexcept {
     w.fill(Scalar(0));
+    if constexpr (K > 0) {
+      if (win.i0 + K <= n_) {  // the window does not wrap: contiguous coefficients
+        const Scalar* c = &coeff_[static_cast<std::size_t>(win.i0) * Dof];
+        for (int a = 0; a < K; ++a) {
+          const Scalar z = z_of<K>(win, a);
+          for (int d = 0; d < Dof; ++d) w[d] = w[d] + c[a * Dof + d] * z;
+        }
+        return;
+      }
+    }
+    const int count = K > 0 ? K : active_;
     int i = win.i0;
-    for (int a = 0; a < active_; ++a) {
-      const Scalar z = z_of(win, a);
+    for (int a = 0; a < count; ++a) {
+      const Scalar z = z_of<K>(win, a);
       const Scalar* c = &coeff_[static_cast<std::size_t>(i) * Dof];
       for (int d = 0; d < Dof; ++d) w[d] = w[d] + c[d] * z;
       i = (i + 1 == n_) ? 0 : i + 1;
     }
   }
 
+  // The gains of the coefficient update, copied out of the object: the coefficient stores
+  // could alias the members, which would make the compiler reload them after every store.
+  struct AdaptGains {
+    Scalar kl_dt, leak_dt;
+    Mask learn, leak;
+    bool leaky;
+  };
+
+  // One coefficient's update (learning, then leakage), the lanes in `learn` only.
+  static void adapt_one(Scalar* c, Scalar z, const Vec& s, const AdaptGains& g) noexcept {
+    for (int d = 0; d < Dof; ++d) {
+      c[d] = lanes::select(g.learn, c[d] - g.kl_dt * z * s[d], c[d]);
+      if (g.leaky) c[d] = lanes::select(g.leak, c[d] - g.leak_dt * z * c[d], c[d]);
+    }
+  }
+
   // Coefficient update of the lanes in `learn` (a scalar calls it only when learn is true).
+  template <int K>
   void adapt(const Window& win, const Vec& s, Mask learn) noexcept {
     const Mask leak = learn & (leak_dt_ != Scalar(0));
-    int i = win.i0;
-    for (int a = 0; a < active_; ++a) {
-      const Scalar z = z_of(win, a);
-      Scalar* c = &coeff_[static_cast<std::size_t>(i) * Dof];
-      for (int d = 0; d < Dof; ++d) {
-        c[d] = lanes::select(learn, c[d] - kl_dt_ * z * s[d], c[d]);
-        if (leaky_) c[d] = lanes::select(leak, c[d] - leak_dt_ * z * c[d], c[d]);
+    const AdaptGains g{kl_dt_, leak_dt_, learn, leak, leaky_};
+    const int n = n_;
+    Scalar* const base = coeff_.data();
+    if constexpr (K > 0) {
+      if (win.i0 + K <= n) {  // contiguous
+        Scalar* c = base + static_cast<std::size_t>(win.i0) * Dof;
+        for (int a = 0; a < K; ++a) adapt_one(c + a * Dof, z_of<K>(win, a), s, g);
+        return;
       }
-      i = (i + 1 == n_) ? 0 : i + 1;
+    }
+    const int count = K > 0 ? K : active_;
+    int i = win.i0;
+    for (int a = 0; a < count; ++a) {
+      adapt_one(base + static_cast<std::size_t>(i) * Dof, z_of<K>(win, a), s, g);
+      i = (i + 1 == n) ? 0 : i + 1;
     }
   }
 
@@ -409,6 +500,7 @@ class SlidingModeLearningController {
   Mask learning_ = false;  // K_L > 0 or leakage > 0 (per lane)
   bool leaky_ = false;     // leakage > 0 (in any lane)
   std::uint64_t lead_ = 0;
+  std::uint64_t lead_back_ = 0;  // residue offset of lead_ samples (rational clock)
   std::array<SlidingSurface<Scalar>, Dof> surface_{};
   Vec fb_hold_{};
   Vec s_hold_{};

@@ -57,7 +57,10 @@ class LtiPlant {
   bool init(const MatA& a, const MatB& b, const MatC& c, const MatD& d) noexcept {
     return stepper_.init(a, b, c, d);
   }
-  [[nodiscard]] double output() const noexcept { return stepper_.output_state_only(0); }
+  /// q = C x, read from the stepper's output prediction (C A) x + (C B) u once it has stepped
+  /// (DiscreteLtiStepper::predicted_output(): the same sum in another rounding, off the serial
+  /// path from u[k] to q[k+1]); C x itself after init, reset or a write to state().
+  [[nodiscard]] double output() const noexcept { return stepper_.predicted_output(); }
   /// One plant step; dt is the plant's own (fixed at discretisation) and is not used.
   void step(double u, double /*dt*/) noexcept { stepper_.step(u); }
   void reset() noexcept { stepper_.reset(); }
