@@ -2,6 +2,7 @@
 #include <chrono>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <sstream>
 
 #include "commands.hpp"
@@ -52,23 +53,29 @@ void add_reproduce_command(CLI::App& app) {
       std::cerr << "\n";
     };
     std::cerr << "smlc reproduce: scenarios from " << ro.scenarios_dir.string() << "\n";
-    const std::vector<reproduce::ScenarioResult> results = reproduce::run_paper_scenarios(ro);
     const std::filesystem::path dir(opt->out);
-    io::ensure_directory(dir);
-    std::vector<std::string> ids;
-    for (const auto& r : results) {
+    // The plot processes start (importing matplotlib) once the scenarios are valid and run
+    // beside the simulations: each scenario's results are written, and its figures queued, as
+    // soon as its runs are done.
+    std::optional<reproduce::PlotBatch> plots;
+    ro.runs_start = [&] {
+      io::ensure_directory(dir);
+      if (!opt->no_plots) plots.emplace(dir, 2);
+    };
+    ro.scenario_done = [&](const reproduce::ScenarioResult& r) {
       reproduce::write_scenario_results(r, dir);
-      ids.push_back(r.id);
-    }
+      for (const auto& [rel, text] : reproduce::plot_tables(r)) {
+        io::write_file_atomic(dir / rel, text);
+      }
+      if (plots) plots->submit(r.id);
+    };
+    const std::vector<reproduce::ScenarioResult> results = reproduce::run_paper_scenarios(ro);
     const std::vector<reproduce::Claim> claims = reproduce::evaluate_claims(results);
-    for (const auto& [rel, text] : reproduce::plot_tables(results)) {
-      io::write_file_atomic(dir / rel, text);
-    }
     io::write_file_atomic(dir / "claims.json", reproduce::claims_json(claims));
     io::write_file_atomic(dir / "report.md", reproduce::report_markdown(results, claims));
     std::cerr << "smlc reproduce: " << since() << " s  results written\n";
-    if (!opt->no_plots) {
-      reproduce::render_plots(dir, ids, 2);
+    if (plots) {
+      plots->finish();
       std::cerr << "smlc reproduce: " << since() << " s  plots drawn\n";
     }
     std::cout << "\n" << reproduce::claims_table_text(claims) << "\n";

@@ -104,7 +104,16 @@ void image(std::ostringstream& o, const std::string& path, const std::string& al
 std::vector<std::pair<std::string, std::string>> plot_tables(
     const std::vector<ScenarioResult>& results) {
   std::vector<std::pair<std::string, std::string>> out;
-  if (const auto* s = get(results, "fig7")) {
+  for (const ScenarioResult& r : results) {
+    for (auto& t : plot_tables(r)) out.push_back(std::move(t));
+  }
+  return out;
+}
+
+std::vector<std::pair<std::string, std::string>> plot_tables(const ScenarioResult& result) {
+  std::vector<std::pair<std::string, std::string>> out;
+  const ScenarioResult* s = &result;
+  if (s->id == "fig7") {
     const NoiseAssessment a = assess_noise(*s);
     std::ostringstream o;
     o << "period,repetitive_noise_over_pd,repetitive_no_noise_over_pd\n";
@@ -115,7 +124,7 @@ std::vector<std::pair<std::string, std::string>> plot_tables(
     }
     out.emplace_back("fig7/repetitive.csv", o.str());
   }
-  if (const auto* s = get(results, "fig8")) {
+  if (s->id == "fig8") {
     const FrequencyAssessment a = assess_frequency(*s);
     std::ostringstream o;
     o << "f0_hz,paper_N,paper_factor,paper_periods_to_10pct,paper_last_ratio,working_N,"

@@ -277,11 +277,19 @@ struct Job {
   double cost = 0;  ///< estimated work (ticks x controllers), for scheduling
 };
 
-std::string strip_name(const scenario::Scenario& s) {
+// What decides a run's outcome: the resolved configuration without its name, description and
+// file, and without the seed when no signal of the simulator's spec draws random numbers (the
+// seed only seeds their noise streams): fig12's runs then are two of fig13's.
+std::string outcome_key(const scenario::Scenario& s) {
   scenario::Scenario c = s;
   c.name.clear();
   c.description.clear();
   c.source_file.clear();
+  const sim::SimulationSpec spec = scenario::simulation_spec(s);
+  if (spec.input_disturbance.noises.empty() && spec.measurement.noises.empty() &&
+      spec.reference.noises.empty()) {
+    c.seed = 0;
+  }
   return scenario::to_json(c);
 }
 
@@ -372,15 +380,14 @@ std::vector<ScenarioResult> run_paper_scenarios(const ReproduceOptions& options)
   }
   if (!errors.empty()) throw std::invalid_argument(errors);
 
-  // fig6 reuses fig5's run when the configurations agree (apart from the name).
-  std::map<std::size_t, std::size_t> reuse;  // job index -> job index it copies
-  for (std::size_t a = 0; a < jobs.size(); ++a) {
-    if (results[jobs[a].scenario].id != "fig6") continue;
-    for (std::size_t b = 0; b < jobs.size(); ++b) {
-      if (results[jobs[b].scenario].id == "fig5" && jobs[b].run == jobs[a].run &&
-          strip_name(jobs[a].resolved) == strip_name(jobs[b].resolved)) {
-        reuse[a] = b;
-      }
+  // A run with the outcome of an earlier run (outcome_key) is a copy of it: fig6's is fig5's,
+  // fig13's 1 Hz runs are fig12's.
+  std::map<std::size_t, std::size_t> reuse;  // job index -> the earlier job it copies
+  {
+    std::map<std::string, std::size_t> first;  // configuration -> first job with it
+    for (std::size_t a = 0; a < jobs.size(); ++a) {
+      const auto [it, fresh] = first.emplace(outcome_key(jobs[a].resolved), a);
+      if (!fresh) reuse[a] = it->second;
     }
   }
   std::vector<std::size_t> order;
@@ -389,12 +396,77 @@ std::vector<ScenarioResult> run_paper_scenarios(const ReproduceOptions& options)
   }
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t x, std::size_t y) { return jobs[x].cost > jobs[y].cost; });
+  // Per scenario: runs still to come, the scenarios it copies runs from, whether reported.
+  std::vector<int> remaining(results.size(), 0);
+  std::vector<std::set<std::size_t>> sources(results.size());
+  std::vector<char> reported(results.size(), 0);
+  for (const Job& j : jobs) ++remaining[j.scenario];
+  for (const auto& [a, b] : reuse) {
+    if (jobs[b].scenario != jobs[a].scenario) sources[jobs[a].scenario].insert(jobs[b].scenario);
+  }
+  // Under `mu`: a finished job completes its scenario's run and those of its copies; complete
+  // scenarios are reported in report order once their sources are (sources come earlier).
+  const auto complete = [&](std::size_t job_index) {
+    --remaining[jobs[job_index].scenario];
+    for (const auto& [a, b] : reuse) {
+      if (b != job_index) continue;
+      const Job& to = jobs[a];
+      const Job& from = jobs[b];
+      ScenarioResult& dst = results[to.scenario];
+      const ScenarioResult& src = results[from.scenario];
+      const RunDefinition& def = files[to.scenario].runs[to.run];
+      RunResult copy = src.runs[from.run];
+      copy.name = def.name;
+      copy.overrides = def.overrides;
+      copy.refused_without_allow = dst.runs[to.run].refused_without_allow;
+      copy.output.scenario = to.resolved;
+      copy.reused_from = src.has_runs ? src.id + "/" + src.runs[from.run].name : src.id;
+      if (!dst.has_runs) dst.reused_from = src.id;
+      dst.runs[to.run] = std::move(copy);
+      --remaining[to.scenario];
+      if (options.progress) {
+        options.progress((dst.has_runs ? dst.id + "/" + def.name : dst.id) + " (reuses " +
+                             dst.runs[to.run].reused_from + "'s run)",
+                         0.0);
+      }
+    }
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      if (reported[i] || remaining[i] > 0) continue;
+      bool ready = true;
+      for (std::size_t from : sources[i]) ready = ready && reported[from];
+      if (!ready) continue;
+      ScenarioResult& sr = results[i];
+      for (const RunResult& r : sr.runs) {
+        for (const auto& w : r.output.warnings) {
+          sr.warnings.push_back((sr.has_runs ? r.name + ": " : std::string()) + w);
+        }
+      }
+      reported[i] = 1;
+      if (options.scenario_done) options.scenario_done(sr);
+    }
+  };
   int threads =
       options.jobs > 0 ? options.jobs : static_cast<int>(std::thread::hardware_concurrency());
   threads = std::clamp(threads, 1, static_cast<int>(std::max<std::size_t>(order.size(), 1)));
   std::atomic<std::size_t> next{0};
   std::mutex mu;
   std::vector<std::string> failures;
+  const auto report_failure = [&](const std::string& what) {
+    std::lock_guard<std::mutex> lock(mu);
+    failures.push_back(what);
+  };
+  // Scenarios without simulations (fig2to4) are complete before the pool starts.
+  if (options.runs_start) options.runs_start();
+  try {
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      if (remaining[i] == 0 && !reported[i]) {
+        reported[i] = 1;
+        if (options.scenario_done) options.scenario_done(results[i]);
+      }
+    }
+  } catch (const std::exception& e) {
+    failures.push_back(e.what());
+  }
   auto worker = [&] {
     while (true) {
       const std::size_t k = next.fetch_add(1);
@@ -402,21 +474,27 @@ std::vector<ScenarioResult> run_paper_scenarios(const ReproduceOptions& options)
       const Job& job = jobs[order[k]];
       const RunDefinition& def = files[job.scenario].runs[job.run];
       const auto t0 = std::chrono::steady_clock::now();
+      RunResult r;
       try {
-        RunResult r = execute(job, def);
-        const double wall =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        std::lock_guard<std::mutex> lock(mu);
-        r.refused_without_allow = results[job.scenario].runs[job.run].refused_without_allow;
-        results[job.scenario].runs[job.run] = std::move(r);
-        results[job.scenario].wall_s += wall;
-        if (options.progress) {
-          const ScenarioResult& sr = results[job.scenario];
-          options.progress(sr.has_runs ? sr.id + "/" + def.name : sr.id, wall);
-        }
+        r = execute(job, def);
       } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(mu);
-        failures.push_back(results[job.scenario].id + "/" + def.name + ": " + e.what());
+        report_failure(results[job.scenario].id + "/" + def.name + ": " + e.what());
+        continue;
+      }
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::lock_guard<std::mutex> lock(mu);
+      r.refused_without_allow = results[job.scenario].runs[job.run].refused_without_allow;
+      results[job.scenario].runs[job.run] = std::move(r);
+      results[job.scenario].wall_s += wall;
+      if (options.progress) {
+        const ScenarioResult& sr = results[job.scenario];
+        options.progress(sr.has_runs ? sr.id + "/" + def.name : sr.id, wall);
+      }
+      try {
+        complete(order[k]);
+      } catch (const std::exception& e) {  // from scenario_done (writing the results)
+        failures.push_back(e.what());
       }
     }
   };
@@ -428,22 +506,6 @@ std::vector<ScenarioResult> run_paper_scenarios(const ReproduceOptions& options)
     std::string all;
     for (const auto& f : failures) all += f + "\n";
     throw std::runtime_error(all);
-  }
-  for (const auto& [a, b] : reuse) {
-    RunResult copy = results[jobs[b].scenario].runs[jobs[b].run];
-    copy.output.scenario = jobs[a].resolved;
-    results[jobs[a].scenario].runs[jobs[a].run] = std::move(copy);
-    results[jobs[a].scenario].reused_from = results[jobs[b].scenario].id;
-    if (options.progress) {
-      options.progress(results[jobs[a].scenario].id + " (reuses fig5's run)", 0.0);
-    }
-  }
-  for (ScenarioResult& sr : results) {
-    for (const RunResult& r : sr.runs) {
-      for (const auto& w : r.output.warnings) {
-        sr.warnings.push_back((sr.has_runs ? r.name + ": " : std::string()) + w);
-      }
-    }
   }
   return results;
 }
@@ -475,19 +537,31 @@ void write_scenario_results(const ScenarioResult& s, const fs::path& dir) {
     }
     return;
   }
+  // A reused run's traces stay in the folder of the run it copies (named relative to DIR/<id>/).
+  const auto traces = [&](const RunResult& r, ojson& summary, const fs::path& rd) {
+    if (r.reused_from.empty()) {
+      io::ensure_directory(rd);
+      io::write_file_atomic(rd / "timeseries.csv", io::timeseries_csv(r.output));
+      io::write_file_atomic(rd / "psd.csv", io::psd_csv(r.output));
+      return;
+    }
+    summary["timeseries_csv"] = "../" + r.reused_from + "/timeseries.csv";
+    summary["psd_csv"] = "../" + r.reused_from + "/psd.csv";
+    summary["note"] =
+        "the same run as " + r.reused_from +
+        " (configurations equal apart from the name, and from the seed when nothing is random)";
+  };
   if (!s.has_runs) {
     const RunResult& r = s.runs.front();
-    if (s.reused_from.empty()) {
+    if (r.reused_from.empty()) {
       io::write_file_atomic(folder / "summary.json", io::summary_json(r.output));
-      io::write_file_atomic(folder / "timeseries.csv", io::timeseries_csv(r.output));
+      ojson unused;
+      traces(r, unused, folder);
     } else {
       ojson j = ojson::parse(io::summary_json(r.output));
-      j["timeseries_csv"] = "../" + s.reused_from + "/timeseries.csv";
-      j["note"] =
-          "the same run as " + s.reused_from + " (configurations equal apart from the name)";
+      traces(r, j, folder);
       io::write_file_atomic(folder / "summary.json", j.dump(2) + "\n");
     }
-    io::write_file_atomic(folder / "psd.csv", io::psd_csv(r.output));
     return;
   }
   // A scenario with runs: summary.json lists them (each with its overrides, its resolved
@@ -513,11 +587,8 @@ void write_scenario_results(const ScenarioResult& s, const fs::path& dir) {
         entry[it.key()] = it.value();
       }
     }
+    traces(r, entry, folder / r.name);
     runs.push_back(entry);
-    const fs::path rd = folder / r.name;
-    io::ensure_directory(rd);
-    io::write_file_atomic(rd / "timeseries.csv", io::timeseries_csv(r.output));
-    io::write_file_atomic(rd / "psd.csv", io::psd_csv(r.output));
   }
   top["runs"] = runs;
   io::write_file_atomic(folder / "summary.json", top.dump(2) + "\n");

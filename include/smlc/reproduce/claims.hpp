@@ -152,6 +152,9 @@ struct RateAssessment {
 /// repeatable error per window, the fig8 / fig13 convergence tables.
 [[nodiscard]] std::vector<std::pair<std::string, std::string>> plot_tables(
     const std::vector<ScenarioResult>& results);
+/// The same for one scenario (none for most).
+[[nodiscard]] std::vector<std::pair<std::string, std::string>> plot_tables(
+    const ScenarioResult& result);
 
 /// Facts of learning controller `name` in run r (throws std::invalid_argument when absent).
 [[nodiscard]] LearnerFacts learner_facts(const RunResult& r, const std::string& name);

@@ -17,6 +17,7 @@
 /// Real-time: no.
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -63,6 +64,11 @@ struct RunResult {
   /// and the phase margin at its first (lowest) crossing, deg.
   std::optional<StabilityMargins> pd_margins;
   double pd_first_crossing_phase_margin_deg = 0;
+  /// Set when this run is another run's (resolved configurations equal apart from the name,
+  /// and from the seed when no noise is drawn: the deterministic simulation gives the same
+  /// bytes): that run's folder relative to DIR
+  /// ("fig5", "fig12/io_delay_0"), which holds the traces; they are not written again.
+  std::string reused_from;
 };
 
 /// The convergence prediction of every learning controller of a run (analyze_convergence with
@@ -81,7 +87,7 @@ struct ScenarioResult {
   std::vector<RunResult> runs;
   std::vector<std::string> warnings;  ///< load warnings and predicted divergences
   double wall_s = 0;                  ///< summed over the runs (thread time)
-  /// Set when the runs are another scenario's (fig6 reuses fig5's): its traces are not
+  /// Set when the (single) run is another scenario's (fig6 reuses fig5's): its traces are not
   /// written again (DIR/<id>/summary.json names the folder that holds them).
   std::string reused_from;
   /// fig2to4: the basis tables (CSV text) instead of a simulation.
@@ -104,12 +110,20 @@ struct ReproduceOptions {
   int jobs = 0;                         ///< threads (0: hardware concurrency, at least 1)
   /// Called (from worker threads, serialised) after each run: "fig8/f0_5hz", wall time.
   std::function<void(const std::string&, double)> progress;
+  /// Called (from worker threads, serialised) as soon as a scenario is complete (all its runs,
+  /// its warnings) and every scenario it reuses runs from has been reported: so a caller can
+  /// write its results and start its plots while the other runs go on. Reported in an order
+  /// that depends on the threads; the returned results are in report order.
+  std::function<void(const ScenarioResult&)> scenario_done;
+  /// Called once every selected file is read and valid, before the first run starts.
+  std::function<void()> runs_start;
 };
 
-/// Runs the selected paper scenarios. Runs of all scenarios share one pool of threads; fig6
-/// reuses fig5's run when both are selected and their resolved configurations agree (apart
-/// from the name). Throws std::invalid_argument when a file is missing or invalid (every
-/// problem named), or when `only` names an unknown scenario.
+/// Runs the selected paper scenarios. Runs of all scenarios share one pool of threads; a run
+/// whose resolved configuration equals an earlier selected run's (apart from the name, and the
+/// seed when no noise is drawn: fig6's is fig5's, two of fig13's are fig12's) is not simulated
+/// again but copied (RunResult:: reused_from). Throws std::invalid_argument when a file is missing
+/// or invalid (every problem named), or when `only` names an unknown scenario.
 [[nodiscard]] std::vector<ScenarioResult> run_paper_scenarios(const ReproduceOptions& options);
 
 /// Loads and runs one paper scenario (serially): what the paper tests call.
@@ -117,17 +131,41 @@ struct ReproduceOptions {
 
 /// Writes DIR/<id>/: summary.json (with `runs` for a multi-run scenario), and per run
 /// timeseries.csv and psd.csv (in DIR/<id>/ for a single run, DIR/<id>/<run>/ otherwise);
-/// fig2to4: the basis CSVs. Throws std::runtime_error naming the file on failure.
+/// a reused run's are not written again: its summary entry names them (`timeseries_csv`,
+/// `psd_csv`, relative to the folder of the summary.json). fig2to4: the basis CSVs. Throws
+/// std::runtime_error naming the file on failure.
 void write_scenario_results(const ScenarioResult& s, const std::filesystem::path& dir);
 
 }  // namespace smlc::reproduce
 
 namespace smlc::reproduce {
 
-/// Renders the PNG plots of the given scenarios from DIR (scripts/plot_paper.py, matplotlib,
-/// under /usr/bin/python3), split over `processes` parallel Python processes. Each PNG is written
-/// to a temporary name and renamed. Throws std::runtime_error with the script's output when a
-/// process fails.
+/// A pool of long-lived Python processes (`/usr/bin/python3 scripts/plot_paper.py --serve DIR`,
+/// matplotlib) drawing the PNG plots of the scenarios submitted to it: each process imports
+/// matplotlib once and draws figure after figure, the next figure going to whichever process
+/// is free, so the plots of one scenario are drawn while other scenarios still run. Each PNG is
+/// written to a temporary name and renamed (a failed figure leaves no half-written file).
+class PlotBatch {
+ public:
+  /// Starts `processes` (at least 1) Python processes for DIR.
+  PlotBatch(std::filesystem::path dir, int processes);
+  PlotBatch(const PlotBatch&) = delete;
+  PlotBatch& operator=(const PlotBatch&) = delete;
+  /// Ends the processes (without reporting errors: call finish() for that).
+  ~PlotBatch();
+  /// Queues the figures of scenario `id` (DIR/<id>/ must be complete). Thread-safe.
+  void submit(const std::string& id);
+  /// Waits until every submitted figure is drawn and the processes ended. Throws
+  /// std::runtime_error with the script's messages when a figure or a process failed.
+  void finish();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+/// Renders the PNG plots of the given scenarios from DIR with a PlotBatch of `processes`
+/// processes. Throws std::runtime_error with the script's output when a figure fails.
 void render_plots(const std::filesystem::path& dir, const std::vector<std::string>& ids,
                   int processes = 2);
 
