@@ -196,6 +196,28 @@ TEST_F(Cli, RunsOfAScenarioEachGetAFolder) {
   EXPECT_FALSE(fs::exists(dir_ / "out/bad"));
 }
 
+// Every scenario file of the repository validates and runs (each of its [[runs]]); without
+// plots each takes under a second (Release), all together a few seconds.
+TEST_F(Cli, EveryScenarioFileValidatesAndRuns) {
+  int files = 0;
+  for (const char* sub : {"scenarios", "scenarios/examples", "scenarios/faults"}) {
+    const fs::path dir = fs::path(SMLC_SOURCE_DIR) / sub;
+    if (!fs::exists(dir)) continue;
+    for (const auto& e : fs::directory_iterator(dir)) {
+      if (e.path().extension() != ".toml") continue;
+      const std::string f = std::string(sub) + "/" + e.path().filename().string();
+      const Result v = sh("smlc validate " + f, dir_);
+      EXPECT_EQ(v.code, 0) << f << "\n" << v.out;
+      const fs::path out = dir_ / "out" / e.path().stem();
+      const Result r = sh("smlc run " + f + " --no-plots --out '" + out.string() + "'", dir_);
+      EXPECT_EQ(r.code, 0) << f << "\n" << r.out;
+      EXPECT_TRUE(fs::exists(out / "summary.json")) << f;
+      ++files;
+    }
+  }
+  EXPECT_GE(files, 10);
+}
+
 TEST_F(Cli, ExamplesInDocsRun) {
   const std::string doc = smlc::io::read_text_file(fs::path(SMLC_SOURCE_DIR) / "docs/scenario.md") +
                           smlc::io::read_text_file(fs::path(SMLC_SOURCE_DIR) / "docs/results.md");
