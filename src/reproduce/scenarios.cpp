@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -519,6 +520,39 @@ ScenarioResult run_paper_scenario(const fs::path& file) {
   return std::move(r.front());
 }
 
+std::string round_csv_numbers(std::string_view csv, int significant_digits) {
+  std::string out;
+  out.reserve(csv.size());
+  const std::size_t header_end = std::min(csv.size(), csv.find('\n'));
+  out.append(csv.substr(0, header_end));
+  std::size_t pos = header_end;
+  char buf[64];
+  while (pos < csv.size()) {
+    const char sep = csv[pos];  // ',' or '\n' before the cell
+    out.push_back(sep);
+    const std::size_t end = std::min(csv.size(), csv.find_first_of(",\n", pos + 1));
+    const std::string_view cell = csv.substr(pos + 1, end - pos - 1);
+    pos = end;
+    double v = 0;
+    const auto parsed = std::from_chars(cell.data(), cell.data() + cell.size(), v);
+    if (cell.empty() || parsed.ec != std::errc() || parsed.ptr != cell.data() + cell.size() ||
+        !std::isfinite(v)) {
+      out.append(cell);
+      continue;
+    }
+    const auto r =
+        std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, significant_digits);
+    double back = 0;
+    std::from_chars(buf, r.ptr, back);
+    if (back == v) {
+      out.append(cell);  // already that short: kept as written
+    } else {
+      out.append(buf, r.ptr);
+    }
+  }
+  return out;
+}
+
 void write_scenario_results(const ScenarioResult& s, const fs::path& dir) {
   const fs::path folder = dir / s.id;
   io::ensure_directory(folder);
@@ -541,8 +575,10 @@ void write_scenario_results(const ScenarioResult& s, const fs::path& dir) {
   const auto traces = [&](const RunResult& r, ojson& summary, const fs::path& rd) {
     if (r.reused_from.empty()) {
       io::ensure_directory(rd);
-      io::write_file_atomic(rd / "timeseries.csv", io::timeseries_csv(r.output));
-      io::write_file_atomic(rd / "psd.csv", io::psd_csv(r.output));
+      io::write_file_atomic(rd / "timeseries.csv", round_csv_numbers(io::timeseries_csv(r.output),
+                                                                     kTraceSignificantDigits));
+      io::write_file_atomic(rd / "psd.csv",
+                            round_csv_numbers(io::psd_csv(r.output), kTraceSignificantDigits));
       return;
     }
     summary["timeseries_csv"] = "../" + r.reused_from + "/timeseries.csv";

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -104,6 +105,20 @@ TEST_F(ReproduceOutput, ReusedRunsNameTheirFiles) {
     }
   }
   EXPECT_EQ(reused, 2);
+}
+
+// The traces' numbers to 9 significant digits: the header, empty cells (after a divergence)
+// and short numbers stay as written; long ones are within half a unit of the 9th digit.
+TEST(RoundCsvNumbers, RoundsLongNumbersOnly) {
+  const std::string in =
+      "t_s,e_pd_um,e_smlc_um\n0,0.0006112228124411959,\n2e-04,-1234.5678901234567,1e-300\n";
+  const std::string out = smlc::reproduce::round_csv_numbers(in, 9);
+  EXPECT_EQ(out, "t_s,e_pd_um,e_smlc_um\n0,0.000611222812,\n2e-04,-1234.56789,1e-300\n");
+  EXPECT_EQ(smlc::reproduce::round_csv_numbers("a,b\n", 9), "a,b\n");
+  EXPECT_EQ(smlc::reproduce::round_csv_numbers("a,b\nx,1.00000000001", 9), "a,b\nx,1");
+  // |rounded - v| <= 5e-9 |v|: half a unit in the 9th significant digit, relative to a leading 1.
+  const double v = 0.0006112228124411959;
+  EXPECT_LE(std::abs(0.000611222812 - v), 5e-9 * v);
 }
 
 // A figure whose data is missing fails with its name and the script's message, and leaves

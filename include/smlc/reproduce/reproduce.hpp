@@ -20,6 +20,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "smlc/scenario/run.hpp"
@@ -129,11 +130,21 @@ struct ReproduceOptions {
 /// Loads and runs one paper scenario (serially): what the paper tests call.
 [[nodiscard]] ScenarioResult run_paper_scenario(const std::filesystem::path& file);
 
+/// Significant digits of the numbers in the traces reproduce writes (timeseries.csv, psd.csv):
+/// 9, a float's full precision, within a relative 5e-9 of the double (far below the 0.1 um
+/// encoder step and every tolerance); every reported number (summary.json, claims) comes from
+/// the full-precision values. `smlc run` writes the shortest round-trip form instead.
+inline constexpr int kTraceSignificantDigits = 9;
+
+/// The CSV text with every number cell rounded to `significant_digits` (a cell already that
+/// short, an empty cell, a non-number and the header line are kept as they are).
+[[nodiscard]] std::string round_csv_numbers(std::string_view csv, int significant_digits);
+
 /// Writes DIR/<id>/: summary.json (with `runs` for a multi-run scenario), and per run
-/// timeseries.csv and psd.csv (in DIR/<id>/ for a single run, DIR/<id>/<run>/ otherwise);
-/// a reused run's are not written again: its summary entry names them (`timeseries_csv`,
-/// `psd_csv`, relative to the folder of the summary.json). fig2to4: the basis CSVs. Throws
-/// std::runtime_error naming the file on failure.
+/// timeseries.csv and psd.csv (numbers to kTraceSignificantDigits) (in DIR/<id>/ for a single run,
+/// DIR/<id>/<run>/ otherwise); a reused run's are not written again: its summary entry names them
+/// (`timeseries_csv`, `psd_csv`, relative to the folder of the summary.json). fig2to4: the basis
+/// CSVs. Throws std::runtime_error naming the file on failure.
 void write_scenario_results(const ScenarioResult& s, const std::filesystem::path& dir);
 
 }  // namespace smlc::reproduce
