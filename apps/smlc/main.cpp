@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
       for (const CLI::App* sub : all.get_subcommands([](const CLI::App*) { return true; })) {
         names += (names.empty() ? "" : ", ") + sub->get_name();
       }
-      std::cerr << "smlc: unknown command \"" << argv[1] << "\" (the commands are " << names
+      std::cerr << "smlc: unknown subcommand \"" << argv[1] << "\" (the subcommands are " << names
                 << "); run smlc --help\n";
       return 2;
     }

@@ -135,7 +135,7 @@ TEST_F(Cli, EveryCommandHasHelpWithAnExample) {
 TEST_F(Cli, UnknownCommandIsNamed) {
   const Result r = sh("smlc frobnicate --out x", dir_);
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.out.find("smlc: unknown command \"frobnicate\" (the commands are bode, run, "),
+  EXPECT_NE(r.out.find("smlc: unknown subcommand \"frobnicate\" (the subcommands are bode, run, "),
             std::string::npos)
       << r.out;
 }
