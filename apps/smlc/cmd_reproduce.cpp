@@ -60,7 +60,11 @@ void add_reproduce_command(CLI::App& app) {
     std::optional<reproduce::PlotBatch> plots;
     ro.runs_start = [&] {
       io::ensure_directory(dir);
-      if (!opt->no_plots) plots.emplace(dir, 2);
+      if (!opt->no_plots) {
+        plots.emplace(dir, 2, [&](const std::string& id, bool ok) {
+          ro.progress(ok ? "plots of " + id + " drawn" : "plots of " + id + " FAILED", 0.0);
+        });
+      }
     };
     ro.scenario_done = [&](const reproduce::ScenarioResult& r) {
       reproduce::write_scenario_results(r, dir);

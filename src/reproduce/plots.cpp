@@ -118,6 +118,7 @@ struct PlotBatch::State {
   std::vector<std::string> errors;
   std::vector<Process> processes;
   std::vector<std::thread> threads;
+  std::function<void(const std::string&, bool)> drawn;
 
   void error(const std::string& e) {
     std::lock_guard<std::mutex> lock(mu);
@@ -145,10 +146,15 @@ struct PlotBatch::State {
         error("plot_paper.py ended while drawing " + id);
         break;
       }
-      if (reply != "ok " + id) {
+      const bool ok = reply == "ok " + id;
+      if (!ok) {
         const std::string prefix = "error " + id + " ";
         error("plot_paper.py failed on " + id + ": " +
               (reply.rfind(prefix, 0) == 0 ? reply.substr(prefix.size()) : reply));
+      }
+      if (drawn) {
+        std::lock_guard<std::mutex> lock(mu);
+        drawn(id, ok);
       }
     }
     if (const std::string e = p.stop(); !e.empty()) error(e);
@@ -166,8 +172,11 @@ struct PlotBatch::State {
   }
 };
 
-PlotBatch::PlotBatch(fs::path dir, int processes) : state_(std::make_unique<State>()) {
+PlotBatch::PlotBatch(fs::path dir, int processes,
+                     std::function<void(const std::string&, bool)> drawn)
+    : state_(std::make_unique<State>()) {
   state_->dir = std::move(dir);
+  state_->drawn = std::move(drawn);
   const fs::path script = io::data_dir() / "scripts" / "plot_paper.py";
   state_->processes.resize(static_cast<std::size_t>(std::max(1, processes)));
   for (Process& p : state_->processes) p.start(script, state_->dir);

@@ -48,22 +48,32 @@ int reproduce(const fs::path& out) {
   return std::system(cmd.c_str());
 }
 
-class ReproduceOutput : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    root_ = fs::temp_directory_path() / ("smlc_test_reproduce_" + std::to_string(::getpid()));
-    fs::remove_all(root_);
-    ASSERT_EQ(reproduce(root_ / "a"), 0);
-    ASSERT_EQ(reproduce(root_ / "b"), 0);
+// DIR of `smlc reproduce --no-plots` run number `which` (1 or 2), run once per test process and
+// removed at its end.
+const fs::path& output(int which) {
+  struct Outputs {
+    std::map<int, fs::path> dirs;
+    ~Outputs() {
+      std::error_code ec;
+      for (const auto& [k, d] : dirs) fs::remove_all(d, ec);
+    }
+  };
+  static Outputs done;
+  auto it = done.dirs.find(which);
+  if (it == done.dirs.end()) {
+    const fs::path dir =
+        fs::temp_directory_path() /
+        ("smlc_test_reproduce_" + std::to_string(::getpid()) + "_" + std::to_string(which));
+    fs::remove_all(dir);
+    EXPECT_EQ(reproduce(dir), 0) << dir;
+    it = done.dirs.emplace(which, dir).first;
   }
-  static void TearDownTestSuite() { fs::remove_all(root_); }
-  static fs::path root_;
-};
-fs::path ReproduceOutput::root_;
+  return it->second;
+}
 
-TEST_F(ReproduceOutput, SameCommandTwiceGivesTheSameBytes) {
-  const auto a = data_files(root_ / "a");
-  const auto b = data_files(root_ / "b");
+TEST(ReproduceOutput, SameCommandTwiceGivesTheSameBytes) {
+  const auto a = data_files(output(1));
+  const auto b = data_files(output(2));
   ASSERT_FALSE(a.empty());
   ASSERT_EQ(a.size(), b.size());
   for (const auto& [rel, bytes] : a) {
@@ -74,17 +84,17 @@ TEST_F(ReproduceOutput, SameCommandTwiceGivesTheSameBytes) {
   EXPECT_TRUE(a.count("claims.json") && a.count("report.md") && a.count("fig5/timeseries.csv"));
 }
 
-TEST_F(ReproduceOutput, NoDataFileIsWrittenTwice) {
+TEST(ReproduceOutput, NoDataFileIsWrittenTwice) {
   std::map<std::string, std::string> seen;  // bytes -> first path
-  for (const auto& [rel, bytes] : data_files(root_ / "a")) {
+  for (const auto& [rel, bytes] : data_files(output(1))) {
     if (fs::path(rel).extension() != ".csv") continue;
     const auto [it, fresh] = seen.emplace(bytes, rel);
     EXPECT_TRUE(fresh) << rel << " repeats " << it->second;
   }
 }
 
-TEST_F(ReproduceOutput, ReusedRunsNameTheirFiles) {
-  const fs::path dir = root_ / "a";
+TEST(ReproduceOutput, ReusedRunsNameTheirFiles) {
+  const fs::path& dir = output(1);
   // fig6 is fig5's run: its summary names fig5's traces and spectra.
   const auto fig6 = nlohmann::json::parse(read(dir / "fig6" / "summary.json"));
   EXPECT_EQ(fig6.at("timeseries_csv"), "../fig5/timeseries.csv");

@@ -158,8 +158,11 @@ namespace smlc::reproduce {
 /// written to a temporary name and renamed (a failed figure leaves no half-written file).
 class PlotBatch {
  public:
-  /// Starts `processes` (at least 1) Python processes for DIR.
-  PlotBatch(std::filesystem::path dir, int processes);
+  /// Starts `processes` (at least 1) Python processes for DIR. `drawn` (optional) is called,
+  /// serialised, from the batch's threads after each scenario's figures: its id, and whether
+  /// they were drawn.
+  PlotBatch(std::filesystem::path dir, int processes,
+            std::function<void(const std::string&, bool)> drawn = {});
   PlotBatch(const PlotBatch&) = delete;
   PlotBatch& operator=(const PlotBatch&) = delete;
   /// Ends the processes (without reporting errors: call finish() for that).
