@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "../../src/faults/rig.hpp"
 #include "smlc/scenario/run.hpp"
@@ -137,7 +138,8 @@ TEST(ScenarioEvents, MessagesNameTheEventKeyValueAndRule) {
 
 // A sensor dropout of 10 samples at the start of period 30, as the fault rig does it by hand
 // (src/faults/rig.hpp Bench: NaN measurements for ticks [k, k + 10)): the scenario's event
-// gives the same per-period RMS of the true error for both controllers. Same plant, gains,
+// gives the same true error, sample for sample and bit for bit, and the same per-period RMS,
+// for both controllers. Same plant, gains,
 // disturbance and tick order; the rig and the simulator accumulate the squares in the same
 // order, so 1e-12 relative only absorbs a different summation grouping, if any.
 TEST(ScenarioEvents, SensorDropoutEqualsTheFaultRig) {
@@ -155,6 +157,11 @@ TEST(ScenarioEvents, SensorDropoutEqualsTheFaultRig) {
   ro.psd = false;
   const sc::RunOutput out = sc::run_scenario(*lr.scenario, ro);
   fd::Bench b(fd::vcm_plant(), fd::d1(), fd::pd_config(), fd::smlc_config());
+  std::vector<double> e_pd, e_smlc;  // the rig's true error, every tick
+  b.observe = [&](std::int64_t, const smlc::sim::TickValues& p, const smlc::sim::TickValues& q) {
+    e_pd.push_back(p.e_um);
+    e_smlc.push_back(q.e_um);
+  };
   b.run_to_period(30);
   b.nan_until = b.k + 10;
   b.run_to_period(40);
@@ -168,6 +175,15 @@ TEST(ScenarioEvents, SensorDropoutEqualsTheFaultRig) {
     EXPECT_NEAR(sm[j], b.smlc_stats.rms_um[j], 1e-12 * b.smlc_stats.rms_um[j]) << "period " << j;
   }
   EXPECT_EQ(out.sim.controllers[0].nonfinite_measurements, 10);
+  // The error sequence itself, sample for sample (recorded at decimation 1): the same
+  // arithmetic in the same order, so the same bits.
+  const auto& tpd = out.sim.controllers[0].trace.e_um;
+  const auto& tsm = out.sim.controllers[1].trace.e_um;
+  ASSERT_EQ(tpd.size(), e_pd.size());
+  ASSERT_EQ(tsm.size(), e_smlc.size());
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < tpd.size(); ++k) differ += tpd[k] != e_pd[k] || tsm[k] != e_smlc[k];
+  EXPECT_EQ(differ, 0u);
   // The dropout shows: period 31 (index 30) differs from the same run without it.
   sc::Scenario clean = *lr.scenario;
   clean.events.clear();
