@@ -139,9 +139,9 @@ TEST(ScenarioEvents, MessagesNameTheEventKeyValueAndRule) {
 // A sensor dropout of 10 samples at the start of period 30, as the fault rig does it by hand
 // (src/faults/rig.hpp Bench: NaN measurements for ticks [k, k + 10)): the scenario's event
 // gives the same true error, sample for sample and bit for bit, and the same per-period RMS,
-// for both controllers. Same plant, gains,
-// disturbance and tick order; the rig and the simulator accumulate the squares in the same
-// order, so 1e-12 relative only absorbs a different summation grouping, if any.
+// for both controllers. Same plant, gains, disturbance and tick order; the rig and the
+// simulator accumulate the squares in the same order, so the 1e-12 relative on the RMS only
+// absorbs a different summation grouping, if any.
 TEST(ScenarioEvents, SensorDropoutEqualsTheFaultRig) {
   namespace fd = smlc::faults::detail;
   const std::string text =
