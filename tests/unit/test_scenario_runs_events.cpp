@@ -253,3 +253,38 @@ TEST(ScenarioFiles, EveryFileValidates) {
   }
   EXPECT_GE(files, 10);
 }
+
+// An actuator limit below the disturbance's peak, set and lifted, and a wrong period told to
+// the SMLC: each changes the error from its tick on and not before.
+TEST(ScenarioEvents, ActuatorLimitAndControllerPeriodHaveTheirEffect) {
+  const std::string text = std::string(kRig) +
+                           "[[events]]\nkind = \"actuator_limit\"\ntime_periods = 10\n"
+                           "limit_a = 0.005\n"
+                           "[[events]]\nkind = \"actuator_limit\"\ntime_periods = 12\n"
+                           "limit_a = 0.0\n"
+                           "[[events]]\nkind = \"controller_period\"\ntime_periods = 20\n"
+                           "period_s = 0.0175\ncontroller = \"smlc\"\n";
+  const sc::LoadResult lr = sc::load_scenario(write("limit.toml", text));
+  ASSERT_TRUE(lr.ok()) << lr.problems_text();
+  sc::RunOptions ro;
+  ro.analyze = false;
+  ro.psd = false;
+  const sc::RunOutput out = sc::run_scenario(*lr.scenario, ro);
+  sc::Scenario clean = *lr.scenario;
+  clean.events.clear();
+  const sc::RunOutput ref = sc::run_scenario(clean, ro);
+  const auto& pd = out.sim.controllers[0].period_rms_um;
+  const auto& pd0 = ref.sim.controllers[0].period_rms_um;
+  EXPECT_EQ(pd[9], pd0[9]);
+  EXPECT_GT(pd[10], 2 * pd0[10]);  // |u| <= 5 mA against a 17 mA peak disturbance
+  // The period event against the same run with the limit events only.
+  sc::Scenario limits_only = *lr.scenario;
+  limits_only.events.pop_back();
+  const sc::RunOutput ref2 = sc::run_scenario(limits_only, ro);
+  const auto& sm = out.sim.controllers[1].period_rms_um;
+  const auto& sm0 = ref2.sim.controllers[1].period_rms_um;
+  EXPECT_EQ(sm[19], sm0[19]);
+  // T told 5 % long: the learned feedforward slides against the disturbance (RMS up by far
+  // more than 10x over the converged level).
+  EXPECT_GT(sm[39], 10 * sm0[39]);
+}
