@@ -45,6 +45,7 @@ struct AnalyzeOptions {
   bool json = false;
   std::string file;               // a scenario file instead of the options above
   std::vector<std::string> sets;  // its --set overrides
+  std::string run;                // one of its [[runs]] ("" = the file itself)
 };
 
 std::string fmt17(double v) {
@@ -65,7 +66,7 @@ void require(bool ok, const std::string& option, double value, const std::string
 
 // Every learning controller of a scenario file, through the same analysis.
 void run_analyze_scenario(const AnalyzeOptions& o) {
-  const scenario::Scenario s = load_or_exit("analyze", o.file, o.sets, false);
+  const scenario::Scenario s = load_or_exit("analyze", o.file, o.sets, false, o.run);
   nlohmann::json all = nlohmann::json::object();
   int learning = 0;
   for (const scenario::ControllerConfig& c : s.controllers) {
@@ -236,6 +237,7 @@ void add_analyze_command(CLI::App& app) {
                   "Scenario file: analyze each of its learning controllers (then the other "
                   "options are not used)");
   cmd->add_option("--set", o->sets, "Override a scenario key, key=value (with FILE)");
+  cmd->add_option("--run", o->run, "With FILE: one of its [[runs]] (by name)");
   cmd->add_option("--N", o->N, "Number of shape functions (Eq. 14)");
   cmd->add_option("--period-s", o->period_s, "Learning period T (s)");
   cmd->add_option("--f0-hz", o->f0_hz, "Disturbance fundamental (Hz): T = 1/f0");

@@ -37,6 +37,7 @@ struct BodeOptions {
   std::string response;  // with --scenario: plant|controller|loop|sensitivity|complementary
   std::string controller;
   std::vector<std::string> set;
+  std::string run;  // with --scenario: one of its [[runs]]
 };
 
 std::string fmt17(double v) {
@@ -167,7 +168,7 @@ void run_scenario_bode(const BodeOptions& o, bool plant_flags_given) {
   const std::string response = o.response.empty() ? "loop" : o.response;
   const analysis::Response which = analysis::parse_response(response);
   // The response of an unstable loop is what the user asks for: no closed-loop refusal.
-  const scenario::Scenario s = load_or_exit("bode", o.scenario, o.set, false);
+  const scenario::Scenario s = load_or_exit("bode", o.scenario, o.set, false, o.run);
   const double nyquist_hz = 0.5 * s.sample_rate_hz;
   const Vector f = frequency_grid(o, true, nyquist_hz);
   const std::string rate = ", discrete at " + fmt17(s.sample_rate_hz) + " Hz";
@@ -246,10 +247,11 @@ void add_bode_command(CLI::App& app) {
   cmd->add_option("--controller", opts->controller,
                   "With --scenario: the controller whose loop (default: every controller)");
   cmd->add_option("--set", opts->set, "With --scenario: override a key: --set key=value");
+  cmd->add_option("--run", opts->run, "With --scenario: one of its [[runs]] (by name)");
   cmd->callback([opts, cmd] {
     const BodeOptions& o = *opts;
     if (o.scenario.empty()) {
-      for (const char* flag : {"--response", "--controller", "--set"}) {
+      for (const char* flag : {"--response", "--controller", "--set", "--run"}) {
         if (cmd->count(flag) > 0) {
           throw std::invalid_argument(std::string(flag) +
                                       ": applies to a scenario only (give --scenario FILE)");

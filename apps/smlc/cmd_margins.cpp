@@ -14,6 +14,7 @@ void add_margins_command(CLI::App& app) {
   struct Options {
     std::string file;
     std::vector<std::string> set;
+    std::string run;
     bool json = false;
   };
   auto opt = std::make_shared<Options>();
@@ -25,10 +26,11 @@ void add_margins_command(CLI::App& app) {
       "Example: smlc margins --scenario scenarios/examples/vcm_60hz_pd_vs_smlc.toml --json");
   cmd->add_option("--scenario", opt->file, "scenario file")->required();
   cmd->add_option("--set", opt->set, "override a key: --set key=value");
+  cmd->add_option("--run", opt->run, "one of the scenario's [[runs]] (by name)");
   cmd->add_flag("--json", opt->json, "JSON instead of a table");
   cmd->callback([opt] {
     // The margins of an unstable loop are what the user asks for: no closed-loop refusal.
-    const scenario::Scenario s = load_or_exit("margins", opt->file, opt->set, false);
+    const scenario::Scenario s = load_or_exit("margins", opt->file, opt->set, false, opt->run);
     const StateSpace plant = scenario::loop_plant(s);
     nlohmann::ordered_json out;
     const auto num = [](double v) {

@@ -28,14 +28,15 @@ inline void report_problems(const std::string& command, const std::string& file,
   for (const auto& p : problems) std::cerr << p.to_string() << "\n";
 }
 
-/// Loads FILE with the overrides; prints warnings to stderr; on errors prints every problem and
-/// throws CliExit(2).
+/// Loads FILE (or its [[runs]] entry `run`) with the overrides; prints warnings to stderr; on
+/// errors prints every problem and throws CliExit(2).
 inline scenario::Scenario load_or_exit(const std::string& command, const std::string& file,
                                        const std::vector<std::string>& overrides,
-                                       bool check_closed_loop = true) {
+                                       bool check_closed_loop = true, const std::string& run = "") {
   scenario::LoadOptions opt;
   opt.overrides = overrides;
   opt.check_closed_loop = check_closed_loop;
+  opt.run = run;  // a [[runs]] entry of the file ("" = the file itself)
   const scenario::LoadResult r = scenario::load_scenario(file, opt);
   report_problems(command, file, r.ok(), r.problems);
   return *r.scenario;

@@ -1122,8 +1122,18 @@ LoadResult load_scenario_text(const std::string& text, const std::string& file_l
       }
     }
     if (!run) {
-      r.problems.push_back(
-          {{"runs", "\"" + options.run + "\"", "no [[runs]] entry of that name"}, file_label});
+      std::string names;
+      if (runs && runs->is_array()) {
+        for (const json& t : *runs) {
+          if (t.is_object() && t.contains("name") && t["name"].is_string()) {
+            names += (names.empty() ? "" : ", ") + t["name"].get<std::string>();
+          }
+        }
+      }
+      r.problems.push_back({{"--run", "\"" + options.run + "\"",
+                             "no [[runs]] entry of that name (the file has " +
+                                 (names.empty() ? std::string("none") : names) + ")"},
+                            file_label});
       return r;
     }
     Origin origin{file_label};

@@ -194,6 +194,15 @@ TEST_F(Cli, RunsOfAScenarioEachGetAFolder) {
   EXPECT_NE(bad.out.find("--set: record.decimation = 0: must be >= 1"), std::string::npos)
       << bad.out;
   EXPECT_FALSE(fs::exists(dir_ / "out/bad"));
+  // One run for the analysis commands: --run NAME.
+  const Result m = sh("smlc margins --scenario scenarios/fig8.toml --run f0_50hz --json", dir_);
+  EXPECT_EQ(m.code, 0) << m.out;
+  const Result m2 = sh("smlc margins --scenario scenarios/fig8.toml --run f0_51hz", dir_);
+  EXPECT_EQ(m2.code, 2);
+  EXPECT_NE(m2.out.find("--run = \"f0_51hz\": no [[runs]] entry of that name (the file has "
+                        "f0_1hz, f0_5hz, f0_10hz, f0_20hz, f0_50hz)"),
+            std::string::npos)
+      << m2.out;
 }
 
 // Every scenario file of the repository validates and runs (each of its [[runs]]); without
