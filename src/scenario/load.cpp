@@ -849,6 +849,11 @@ void build_events(Loader& L, Scenario& s) {
     }
     // Cross-key rules of the kinds.
     if (e.kind == "controller_period") {
+      if (std::none_of(s.controllers.begin(), s.controllers.end(),
+                       [](const ControllerConfig& c) { return c.learning; })) {
+        L.add(pre + ".kind", "\"controller_period\"",
+              "needs a learning controller (smlc*): the scenario has none to tell the period");
+      }
       if (ok("controller")) {
         e.controller = t["controller"].get<std::string>();
         const auto it =

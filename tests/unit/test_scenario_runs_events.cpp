@@ -132,6 +132,11 @@ TEST(ScenarioEvents, MessagesNameTheEventKeyValueAndRule) {
              "Nyquist frequency sample_rate_hz / 2 = 50000 Hz");
   expect_has(all, "events[10].time_s = (missing): required: when the event happens");
   expect_has(all, "events[11].smples = 3: unknown key (did you mean events[11].samples?)");
+  const std::string pd_only = problems(
+      "[controllers.pd]\nK = 3.383e-5\nLambda = 1466.0\n"
+      "[[events]]\nkind = \"controller_period\"\ntime_s = 0.1\nperiod_s = 0.0167\n");
+  expect_has(pd_only,
+             "p.toml:5:1: events[1].kind = \"controller_period\": needs a learning controller");
   // Positions: the file line of the key.
   expect_has(all, "p.toml:19:1: events[2].");
 }
