@@ -22,7 +22,7 @@ inline void report_problems(const std::string& command, const std::string& file,
     msg.append(command).append(": ").append(std::to_string(errors));
     msg.append(errors == 1 ? " problem" : " problems").append(" in ").append(file);
     msg.append(", nothing written:");
-    for (const auto& p : problems) msg += "\n" + p.to_string();
+    for (const auto& p : problems) msg.append("\n").append(p.to_string());
     throw CliExit(2, msg);
   }
   for (const auto& p : problems) std::cerr << p.to_string() << "\n";
