@@ -153,57 +153,6 @@ struct LaneAccount {
   double u_peak = 0.0;
 };
 
-// The per-run accounting of a block (sim::simulate's run_pass: divergence check, sum of u^2,
-// peak |u|, status counts) for all lanes at once, when every real lane is running and none
-// diverges in the block (the common case): per lane the same operations in the same tick order
-// as the scalar loop of run_group, so the same bits. Returns false (nothing changed) otherwise,
-// and run_group then takes the lane-by-lane path.
-bool account_block_all_lanes(std::int64_t n, const L* e, const L* u, const LStatus* st,
-                             double bound, int real, std::array<LaneAccount, W>& acc,
-                             const std::array<std::size_t, W>& idx,
-                             std::vector<RunResult>& results) noexcept {
-  for (int l = 0; l < real; ++l) {
-    if (!acc[static_cast<std::size_t>(l)].running) return false;
-  }
-  constexpr double kMax = std::numeric_limits<double>::max();
-  using M = lanes::Mask<double, W>;
-  const L lb(bound), lmax(kMax);
-  M ok(true);
-  for (std::int64_t i = 0; i < n; ++i) {
-    // sim::ClosedLoop::check: |e| <= bound and |u| <= max (false for NaN)
-    ok &= (lanes::abs(e[i]) <= lb) & (lanes::abs(u[i]) <= lmax);
-  }
-  for (int l = 0; l < real; ++l) {
-    if (!ok[l]) return false;
-  }
-  L sum_u2, peak;
-  for (int l = 0; l < W; ++l) {
-    const LaneAccount& ac = acc[static_cast<std::size_t>(std::min(l, real - 1))];
-    sum_u2.set(l, ac.sum_u2);
-    peak.set(l, ac.u_peak);
-  }
-  std::array<std::int64_t, W> nonfinite{}, saturated{};
-  for (std::int64_t i = 0; i < n; ++i) {
-    const L au = lanes::abs(u[i]);
-    sum_u2 = sum_u2 + u[i] * u[i];
-    peak = lanes::select(peak < au, au, peak);  // std::max(peak, |u|)
-    for (int l = 0; l < W; ++l) {
-      const StepStatus s = st[i][static_cast<std::size_t>(l)];
-      nonfinite[static_cast<std::size_t>(l)] += s == StepStatus::kNonFiniteInput;
-      saturated[static_cast<std::size_t>(l)] += s == StepStatus::kSaturated;
-    }
-  }
-  for (int l = 0; l < real; ++l) {
-    LaneAccount& ac = acc[static_cast<std::size_t>(l)];
-    RunResult& res = results[idx[static_cast<std::size_t>(l)]];
-    ac.sum_u2 = sum_u2[l];
-    ac.u_peak = peak[l];
-    res.nonfinite_measurements += nonfinite[static_cast<std::size_t>(l)];
-    res.saturated_ticks += saturated[static_cast<std::size_t>(l)];
-  }
-  return true;
-}
-
 template <class Ctrl>
 void init_controller(Ctrl& c, const BatchSpec& spec, const std::array<std::size_t, W>& idx,
                      double dt) {
@@ -267,20 +216,6 @@ void run_group(const BatchSpec& spec, const std::array<std::size_t, W>& idx, int
     gmeas.fill(n, bm.data());
     gref.fill(n, br.data());
     advance_block(g, n, io);
-    if (account_block_all_lanes(n, be.data(), bu.data(), bst.data(), bound, real, acc, idx,
-                                results)) {
-      for (int l = 0; l < real; ++l) {
-        LaneAccount& ac = acc[static_cast<std::size_t>(l)];
-        RunResult& res = results[idx[static_cast<std::size_t>(l)]];
-        for (; ac.next_record < k0 + n; ac.next_record += spec.decimation) {
-          const auto i = static_cast<std::size_t>(ac.next_record - k0);
-          if (spec.record_e) res.e_um.push_back(be[i][l]);
-          if (spec.record_u) res.u_a.push_back(bu[i][l]);
-        }
-        res.ticks_completed = k0 + n;
-      }
-      continue;
-    }
     bool any_running = false;
     for (int l = 0; l < real; ++l) {
       LaneAccount& ac = acc[static_cast<std::size_t>(l)];

@@ -61,13 +61,6 @@ inline auto lti_tree_sum(const Term& term, int lo, int hi) noexcept {
   return lti_tree_sum(term, lo, mid) + lti_tree_sum(term, mid, hi);
 }
 
-/// Elementwise sum of two arrays over the first n entries (what the compiler vectorises).
-template <int N, typename Scalar, std::size_t M>
-[[gnu::always_inline]] inline void lti_add_into(std::array<Scalar, M>& a,
-                                                const std::array<Scalar, M>& b) noexcept {
-  for (int i = 0; i < N; ++i) a[i] = a[i] + b[i];
-}
-
 }  // namespace detail
 
 template <typename Scalar = double, int MaxStates = 16, int MaxInputs = 2, int MaxOutputs = 2>
@@ -199,16 +192,18 @@ class DiscreteLtiStepper {
 
   // A x for all rows at once (rows 0..N-1, and row N: the prediction row C A), column by
   // column: element i of the result is row i's tree sum (the same operations per element as
-  // row_dot; the elementwise form vectorises across rows).
+  // row_dot; the elementwise form vectorises across rows). The partial sums are arrays of
+  // exactly N + 1 values (small enough for the compiler to keep in registers also for lanes).
   template <int N, int Lo, int Hi>
-  [[nodiscard, gnu::always_inline]] Column a_times_x() const noexcept {
-    Column r{};  // zeroed: entries > N are never read, but returned
+  [[nodiscard]] std::array<Scalar, N + 1> a_times_x() const noexcept {
+    std::array<Scalar, N + 1> r;
     if constexpr (Hi - Lo == 1) {
       for (int i = 0; i <= N; ++i) r[i] = at_[Lo][i] * x_[Lo];
     } else {
       constexpr int kMid = Lo + detail::lti_tree_split(Hi - Lo);
       r = a_times_x<N, Lo, kMid>();
-      detail::lti_add_into<N + 1>(r, a_times_x<N, kMid, Hi>());
+      const std::array<Scalar, N + 1> t = a_times_x<N, kMid, Hi>();
+      for (int i = 0; i <= N; ++i) r[i] = r[i] + t[i];
     }
     return r;
   }
@@ -228,7 +223,7 @@ class DiscreteLtiStepper {
       for (int i = 0; i < n_; ++i) x_[i] = nx[i];
       y_next_ = nx[n_];
     } else {
-      Column nx = a_times_x<N, 0, N>();
+      std::array<Scalar, N + 1> nx = a_times_x<N, 0, N>();
       for (int j = 0; j < m_; ++j) {
         for (int i = 0; i <= N; ++i) nx[i] = nx[i] + bt_[j][i] * u[j];
       }
