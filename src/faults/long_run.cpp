@@ -2,9 +2,12 @@
 // measurement noise, on the fastest path (the simulator's run_block over the kernel and the
 // DiscreteLtiStepper, the disturbance and noise generated block by block, nothing recorded):
 // phase drift, coefficient drift, memory. And the cost of leakage.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <fstream>
 #include <string>
 
 #include "rig.hpp"
@@ -18,14 +21,21 @@ using namespace detail;
 
 __extension__ typedef unsigned __int128 u128;
 
-// Resident set size of this process, kB (Linux /proc); -1 when unavailable.
+// Resident set size of this process, kB (Linux /proc/self/statm, resident pages); -1 when
+// unavailable. Read with open/read into a stack buffer: no heap allocation, so the measurement
+// itself cannot grow the heap (under AddressSanitizer every freed block sits in a quarantine,
+// and a std::ifstream per call made the RSS climb by itself).
 long rss_kb() {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
-  }
-  return -1;
+  const int fd = ::open("/proc/self/statm", O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return -1;
+  char buf[128];
+  const ssize_t n = ::read(fd, buf, sizeof buf - 1);
+  ::close(fd);
+  if (n <= 0) return -1;
+  buf[n] = '\0';
+  long size_pages = 0, resident_pages = 0;
+  if (std::sscanf(buf, "%ld %ld", &size_pages, &resident_pages) != 2) return -1;
+  return resident_pages * (::sysconf(_SC_PAGESIZE) / 1024);
 }
 
 // Measurement noise of the long run, um (standard deviation): 10 nm, a position-error noise of
@@ -49,14 +59,23 @@ FaultRow long_run(std::int64_t samples) {
   noise_spec.noises.push_back({kNoiseUm, 2});
   SignalGenerator noise(noise_spec, kFs, 1, "measurement");
   constexpr std::int64_t kBlock = 1024;
-  constexpr int kCheckpoints = 40;
+  // 400 checkpoints: the drift test below pools the coefficients' spread over them, and its
+  // power comes from the number of checkpoints, not from the length of the run (40 gave a
+  // variance ratio whose own 1-sigma scatter was ~0.5 with 25 correlated coefficients).
+  constexpr int kCheckpoints = 400;
+  constexpr std::size_t kConverged = 40;  // the first 10 % of the run cover the convergence
   std::vector<double> d(kBlock), m(kBlock), e(kBlock);
-  std::vector<std::vector<double>> c_at;  // coefficients at each checkpoint
-  std::vector<double> rms_at;             // error RMS over each checkpoint interval
+  // The coefficients at each checkpoint, preallocated: the loop allocates nothing.
+  const std::size_t nc = loop.controller.coefficients().size();
+  std::vector<std::vector<double>> c_at(kCheckpoints, std::vector<double>(nc));
+  std::vector<double> rms_at;  // error RMS over each checkpoint interval
   std::vector<long> rss_at;
+  rms_at.reserve(kCheckpoints);
+  rss_at.reserve(kCheckpoints);
   const long rss_start = rss_kb();
   const auto t_start = std::chrono::steady_clock::now();
   std::int64_t k = 0;
+  std::size_t ncp_done = 0;  // checkpoints completed
   bool running = true;
   for (int cp = 1; cp <= kCheckpoints && running; ++cp) {
     const std::int64_t until = samples * cp / kCheckpoints;
@@ -78,7 +97,8 @@ FaultRow long_run(std::int64_t samples) {
     }
     rms_at.push_back(std::sqrt(sum2 / static_cast<double>(std::max<std::int64_t>(1, k - from))));
     auto c = loop.controller.coefficients();
-    c_at.emplace_back(c.begin(), c.end());
+    std::copy(c.begin(), c.end(), c_at[ncp_done].begin());
+    ++ncp_done;
     rss_at.push_back(rss_kb());
   }
   const double wall_s =
@@ -116,14 +136,16 @@ FaultRow long_run(std::int64_t samples) {
   const bool fixed_ok = drift_periods <= drift_bound;
 
   // Coefficient drift: the variance of c around its mean, pooled over the coefficients, in the
-  // first and the second half of checkpoints 5..40 (the first 4 cover the convergence). A
+  // first and the second half of checkpoints 41..400 (the first 40 cover the convergence). A
   // random walk grows it in proportion to time (x3 from the first half to the second); a
-  // stable learning loop keeps it stationary (the ratio of two pooled estimates from
-  // 18 x 25 values is 1 within ~15 % (2 sigma) even with correlated coefficients).
+  // stable learning loop keeps it stationary. The 25 coefficients move together (neighbours
+  // share the noise), so each checkpoint counts as about one independent value: the ratio of
+  // two pooled estimates from 180 checkpoints each scatters by sqrt(2/180 + 2/180) = 0.15
+  // (1 sigma), and 1.5 is over 3 sigma above 1 and well below a random walk's 3.
   double var1 = 0, var2 = 0, mean_shift = 0, c_peak = 0;
-  const std::size_t ncp = c_at.size();
+  const std::size_t ncp = ncp_done;
   if (ncp == kCheckpoints) {
-    const std::size_t nc = c_at[0].size(), from = 4, mid = (from + ncp) / 2;
+    const std::size_t from = kConverged, mid = (from + ncp) / 2;
     for (std::size_t i = 0; i < nc; ++i) {
       double m1 = 0, m2 = 0;
       for (std::size_t j = from; j < mid; ++j) m1 += c_at[j][i] / double(mid - from);
@@ -138,7 +160,7 @@ FaultRow long_run(std::int64_t samples) {
     var2 /= double(nc * (ncp - mid));
   }
   const double spread1 = std::sqrt(var1), spread2 = std::sqrt(var2);
-  const double rms_first = rms_at.size() > 4 ? rms_at[4] : 0;
+  const double rms_first = rms_at.size() > kConverged ? rms_at[kConverged] : 0;
   const double rms_last = rms_at.empty() ? 0 : rms_at.back();
   long rss_growth = 0;
   for (long r : rss_at) rss_growth = std::max(rss_growth, r - rss_at.front());
@@ -162,8 +184,8 @@ FaultRow long_run(std::int64_t samples) {
   row.criterion =
       "rational phase exact ((3k) mod 5000); fixed-point phase after change_period "
       "within k 2^-65 + 2^-64 periods of the exact phase of the given dt and T; pooled "
-      "variance of c, 2nd half <= 1.5 x 1st half (checkpoints 5-40 of 40); error RMS last "
-      "interval <= 1.1 x the fifth; RSS growth <= 256 kB";
+      "variance of c, 2nd half <= 1.5 x 1st half (checkpoints 41-400 of 400); error RMS last "
+      "interval <= 1.1 x the 41st; RSS growth <= 256 kB";
   row.measured = "fixed-point phase error " + fmt(drift_periods) + " periods (bound " +
                  fmt(drift_bound) + "); c variance ratio " + fmt(var1 > 0 ? var2 / var1 : 0) +
                  "; RMS ratio " + fmt(rms_first > 0 ? rms_last / rms_first : 0) +
