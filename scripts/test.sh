@@ -9,9 +9,8 @@ cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSMLC_WERROR=ON
 cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs"
 
-# Warnings are errors in the Release build above; GCC 12's sanitizer instrumentation adds
-# false -Wmaybe-uninitialized/-Wuninitialized reports, so here they are printed, not fatal.
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSMLC_SANITIZE=ON -DSMLC_WERROR=OFF \
+# Warnings are errors here too (CI's rule); the oracles, bench and examples are not built here.
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSMLC_SANITIZE=ON -DSMLC_WERROR=ON \
   -DSMLC_BUILD_BENCH=OFF -DSMLC_BUILD_EXAMPLES=OFF -DSMLC_BUILD_ORACLE_TESTS=OFF
 cmake --build build-asan -j"$jobs"
 # The sanitizer build runs everything but the long runs (label slow); the oracles, whose numbers
