@@ -145,9 +145,12 @@ std::string robustness_markdown(const std::vector<FaultRow>& rows,
       "max(2 x its pre-fault RMS, 1 % of the PD's) (its converged band: its own error keeps "
       "falling towards round-off, which \"equal to before\" would measure instead).\n\n";
   md +=
-      "The scenario format (docs/scenario.md) has no events (dropout, outlier, a limit lifted "
-      "or a period told at run time, a disturbance step), so these cases are C++ "
-      "(src/faults/) on the simulator's closed loop, not scenario files.\n\n";
+      "These cases are C++ (src/faults/) on the simulator's closed loop, so that each row "
+      "can check its own criterion. The same faults can be written as `[[events]]` of a "
+      "scenario file (docs/scenario.md: sensor_dropout, measurement_glitch, actuator_limit, "
+      "disturbance_scale, disturbance_phase_jump, disturbance_frequency, controller_period); "
+      "scenarios/examples/vcm_60hz_faults.toml is one, and a test checks that a scenario's "
+      "10-sample dropout event gives the fault rig's error sequence bit for bit.\n\n";
   int passed = 0;
   for (const FaultRow& r : rows) passed += r.pass;
   md += "**" + std::to_string(passed) + " of " + std::to_string(rows.size()) + " rows pass.**\n\n";
