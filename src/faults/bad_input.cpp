@@ -652,7 +652,11 @@ std::vector<FaultRow> cli_rows(const std::string& cli, const std::string& source
       used[i] = true;
       ++total;
       ok += cc.pass;
-      std::string msg = cc.stderr_text.substr(0, cc.stderr_text.find('\n'));
+      // The message quoted is the error line (a progress line may come first), else the first.
+      const std::string& err = cc.stderr_text;
+      const std::size_t at = err.find("error");
+      const std::size_t from = at == std::string::npos ? 0 : err.rfind('\n', at) + 1;
+      std::string msg = err.substr(from, err.find('\n', from) - from);
       if (msg.size() > 140) msg = msg.substr(0, 140) + "...";
       detail += (detail.empty() ? "" : "; ") + cc.id + " -> " +
                 (cc.exit_code >= 0 ? "exit " + std::to_string(cc.exit_code) : cc.why) +
