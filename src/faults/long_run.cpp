@@ -141,7 +141,7 @@ FaultRow long_run(std::int64_t samples) {
   // stable learning loop keeps it stationary. The 25 coefficients move together (neighbours
   // share the noise), so each checkpoint counts as about one independent value: the ratio of
   // two pooled estimates from 180 checkpoints each scatters by sqrt(2/180 + 2/180) = 0.15
-  // (1 sigma) when checkpoints are independent in time (the 1e9 run: 15 000 periods apart); at
+  // (1 sigma) when checkpoints are independent in time (the 1e9 run: 1 500 periods apart); at
   // the sanitizer build's 2e6 samples they are 3 periods apart, about one convergence time
   // constant (factor ~0.7 per period), which widens that to ~0.2. 1.5 stays 2.5 to 3 sigma
   // above 1 and well below a random walk's 3.
