@@ -53,6 +53,32 @@ void expect_has(const std::string& all, const std::string& part) {
   EXPECT_NE(all.find(part), std::string::npos) << "expected: " << part << "\nin:\n" << all;
 }
 
+// The run options of the event tests: the simulation and its metrics only.
+sc::RunOptions sim_only() {
+  sc::RunOptions ro;
+  ro.analyze = false;
+  ro.psd = false;
+  return ro;
+}
+
+// A scenario with events, run as written and with its events removed.
+struct EventRuns {
+  sc::Scenario scenario;
+  sc::RunOutput with, without;
+};
+
+// Loads `text` as file `name` (it must be valid) into `r` and runs it both ways; call it
+// through ASSERT_NO_FATAL_FAILURE.
+void run_with_and_without(const std::string& name, const std::string& text, EventRuns& r) {
+  const sc::LoadResult lr = sc::load_scenario(write(name, text));
+  ASSERT_TRUE(lr.ok()) << lr.problems_text();
+  r.scenario = *lr.scenario;
+  r.with = sc::run_scenario(r.scenario, sim_only());
+  sc::Scenario clean = r.scenario;
+  clean.events.clear();
+  r.without = sc::run_scenario(clean, sim_only());
+}
+
 }  // namespace
 
 TEST(ScenarioRuns, EachRunIsTheFileWithItsSet) {
@@ -153,14 +179,11 @@ TEST(ScenarioEvents, SensorDropoutEqualsTheFaultRig) {
       std::string(kRig) +
       "[disturbance]\nf0_hz = 60.0\n"
       "[[events]]\nkind = \"sensor_dropout\"\ntime_periods = 30\nsamples = 10\n";
-  const sc::LoadResult lr = sc::load_scenario(write("dropout.toml", text));
-  ASSERT_TRUE(lr.ok()) << lr.problems_text();
-  ASSERT_EQ(lr.scenario->events.size(), 1u);
-  EXPECT_EQ(lr.scenario->events[0].tick, 50000);  // ceil(30 x 100 kHz / 60 Hz)
-  sc::RunOptions ro;
-  ro.analyze = false;
-  ro.psd = false;
-  const sc::RunOutput out = sc::run_scenario(*lr.scenario, ro);
+  EventRuns r;
+  ASSERT_NO_FATAL_FAILURE(run_with_and_without("dropout.toml", text, r));
+  ASSERT_EQ(r.scenario.events.size(), 1u);
+  EXPECT_EQ(r.scenario.events[0].tick, 50000);  // ceil(30 x 100 kHz / 60 Hz)
+  const sc::RunOutput& out = r.with;
   fd::Bench b(fd::vcm_plant(), fd::d1(), fd::pd_config(), fd::smlc_config());
   std::vector<double> e_pd, e_smlc;  // the rig's true error, every tick
   b.observe = [&](std::int64_t, const smlc::sim::TickValues& p, const smlc::sim::TickValues& q) {
@@ -190,9 +213,7 @@ TEST(ScenarioEvents, SensorDropoutEqualsTheFaultRig) {
   for (std::size_t k = 0; k < tpd.size(); ++k) differ += tpd[k] != e_pd[k] || tsm[k] != e_smlc[k];
   EXPECT_EQ(differ, 0u);
   // The dropout shows: period 31 (index 30) differs from the same run without it.
-  sc::Scenario clean = *lr.scenario;
-  clean.events.clear();
-  const sc::RunOutput ref = sc::run_scenario(clean, ro);
+  const sc::RunOutput& ref = r.without;
   EXPECT_NE(ref.sim.controllers[1].period_rms_um[30], sm[30]);
   EXPECT_EQ(ref.sim.controllers[1].period_rms_um[29], sm[29]);
 }
@@ -205,17 +226,10 @@ TEST(ScenarioEvents, DisturbanceStepAndGlitchHaveTheirEffect) {
                            "factor = 0.0\n"
                            "[[events]]\nkind = \"measurement_glitch\"\ntime_s = 0.5\n"
                            "size_um = 0.5\n";
-  const sc::LoadResult lr = sc::load_scenario(write("step.toml", text));
-  ASSERT_TRUE(lr.ok()) << lr.problems_text();
-  sc::RunOptions ro;
-  ro.analyze = false;
-  ro.psd = false;
-  const sc::RunOutput out = sc::run_scenario(*lr.scenario, ro);
-  sc::Scenario clean = *lr.scenario;
-  clean.events.clear();
-  const sc::RunOutput ref = sc::run_scenario(clean, ro);
-  const auto& with = out.sim.controllers[0].period_rms_um;
-  const auto& without = ref.sim.controllers[0].period_rms_um;
+  EventRuns r;
+  ASSERT_NO_FATAL_FAILURE(run_with_and_without("step.toml", text, r));
+  const auto& with = r.with.sim.controllers[0].period_rms_um;
+  const auto& without = r.without.sim.controllers[0].period_rms_um;
   EXPECT_EQ(with[9], without[9]);           // before the step: the same samples
   EXPECT_LT(with[25], 1e-3 * without[25]);  // the PD's error is the disturbance's response
   // The glitch at 0.5 s = tick 50000 (period 30) moves that period only noticeably.
@@ -269,23 +283,18 @@ TEST(ScenarioEvents, ActuatorLimitAndControllerPeriodHaveTheirEffect) {
                            "limit_a = 0.0\n"
                            "[[events]]\nkind = \"controller_period\"\ntime_periods = 20\n"
                            "period_s = 0.0175\ncontroller = \"smlc\"\n";
-  const sc::LoadResult lr = sc::load_scenario(write("limit.toml", text));
-  ASSERT_TRUE(lr.ok()) << lr.problems_text();
-  sc::RunOptions ro;
-  ro.analyze = false;
-  ro.psd = false;
-  const sc::RunOutput out = sc::run_scenario(*lr.scenario, ro);
-  sc::Scenario clean = *lr.scenario;
-  clean.events.clear();
-  const sc::RunOutput ref = sc::run_scenario(clean, ro);
+  EventRuns r;
+  ASSERT_NO_FATAL_FAILURE(run_with_and_without("limit.toml", text, r));
+  const sc::RunOutput& out = r.with;
+  const sc::RunOutput& ref = r.without;
   const auto& pd = out.sim.controllers[0].period_rms_um;
   const auto& pd0 = ref.sim.controllers[0].period_rms_um;
   EXPECT_EQ(pd[9], pd0[9]);
   EXPECT_GT(pd[10], 2 * pd0[10]);  // |u| <= 5 mA against a 17 mA peak disturbance
   // The period event against the same run with the limit events only.
-  sc::Scenario limits_only = *lr.scenario;
+  sc::Scenario limits_only = r.scenario;
   limits_only.events.pop_back();
-  const sc::RunOutput ref2 = sc::run_scenario(limits_only, ro);
+  const sc::RunOutput ref2 = sc::run_scenario(limits_only, sim_only());
   const auto& sm = out.sim.controllers[1].period_rms_um;
   const auto& sm0 = ref2.sim.controllers[1].period_rms_um;
   EXPECT_EQ(sm[19], sm0[19]);
