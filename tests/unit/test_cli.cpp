@@ -12,6 +12,7 @@
 #include <sstream>
 #include <string>
 
+#include "scenario_files.hpp"
 #include "smlc/io/files.hpp"
 
 namespace fs = std::filesystem;
@@ -208,23 +209,16 @@ TEST_F(Cli, RunsOfAScenarioEachGetAFolder) {
 // Every scenario file of the repository validates and runs (each of its [[runs]]); without
 // plots each takes under a second (Release), all together a few seconds.
 TEST_F(Cli, EveryScenarioFileValidatesAndRuns) {
-  int files = 0;
-  for (const char* sub : {"scenarios", "scenarios/examples", "scenarios/faults"}) {
-    const fs::path dir = fs::path(SMLC_SOURCE_DIR) / sub;
-    if (!fs::exists(dir)) continue;
-    for (const auto& e : fs::directory_iterator(dir)) {
-      if (e.path().extension() != ".toml") continue;
-      const std::string f = std::string(sub) + "/" + e.path().filename().string();
-      const Result v = sh("smlc validate " + f, dir_);
-      EXPECT_EQ(v.code, 0) << f << "\n" << v.out;
-      const fs::path out = dir_ / "out" / e.path().stem();
-      const Result r = sh("smlc run " + f + " --no-plots --out '" + out.string() + "'", dir_);
-      EXPECT_EQ(r.code, 0) << f << "\n" << r.out;
-      EXPECT_TRUE(fs::exists(out / "summary.json")) << f;
-      ++files;
-    }
+  const std::vector<std::string> files = smlc_test::scenario_files();
+  for (const std::string& f : files) {
+    const Result v = sh("smlc validate " + f, dir_);
+    EXPECT_EQ(v.code, 0) << f << "\n" << v.out;
+    const fs::path out = dir_ / "out" / fs::path(f).stem();
+    const Result r = sh("smlc run " + f + " --no-plots --out '" + out.string() + "'", dir_);
+    EXPECT_EQ(r.code, 0) << f << "\n" << r.out;
+    EXPECT_TRUE(fs::exists(out / "summary.json")) << f;
   }
-  EXPECT_GE(files, 10);
+  EXPECT_GE(files.size(), 10u);
 }
 
 TEST_F(Cli, ExamplesInDocsRun) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "../../src/faults/rig.hpp"
+#include "scenario_files.hpp"
 #include "smlc/scenario/run.hpp"
 #include "smlc/scenario/scenario.hpp"
 
@@ -259,18 +260,12 @@ TEST(ScenarioEvents, ResolvedFormReloadsToTheSameText) {
 // Every scenario file of the repository (and of scenarios/faults/ when present) validates,
 // each of its runs included.
 TEST(ScenarioFiles, EveryFileValidates) {
-  int files = 0;
-  for (const char* sub : {"scenarios", "scenarios/examples", "scenarios/faults"}) {
-    const fs::path dir = fs::path(SMLC_SOURCE_DIR) / sub;
-    if (!fs::exists(dir)) continue;
-    for (const auto& e : fs::directory_iterator(dir)) {
-      if (e.path().extension() != ".toml") continue;
-      const sc::RunsLoadResult r = sc::load_scenario_runs(e.path());
-      EXPECT_TRUE(r.ok()) << e.path() << "\n" << r.problems_text();
-      ++files;
-    }
+  const std::vector<std::string> files = smlc_test::scenario_files();
+  for (const std::string& f : files) {
+    const sc::RunsLoadResult r = sc::load_scenario_runs(fs::path(SMLC_SOURCE_DIR) / f);
+    EXPECT_TRUE(r.ok()) << f << "\n" << r.problems_text();
   }
-  EXPECT_GE(files, 10);
+  EXPECT_GE(files.size(), 10u);
 }
 
 // An actuator limit below the disturbance's peak, set and lifted, and a wrong period told to
