@@ -98,7 +98,10 @@ void closed_loop(benchmark::State& state, const Config& cfg) {
   const Workload& w = workload();
   using Loop = smlc::sim::ClosedLoop<smlc::sim::LtiPlant<16>, Controller>;
   auto loop = std::make_unique<Loop>();
-  loop->plant.init(w.plant.A(), w.plant.B(), w.plant.C(), w.plant.D());
+  if (!smlc::sim::init_lti_plant(loop->plant, w.plant) || !loop->plant.modal()) {
+    state.SkipWithError("plant init");
+    return;
+  }
   if (loop->controller.init(cfg, 1.0 / kFs) != smlc::InitStatus::kOk) {
     state.SkipWithError("init");
     return;

@@ -129,9 +129,7 @@ class WindowMap {
 
   // y = M x: set the state, run P samples with zero disturbance, read the state back.
   void apply(const double* x, double* y) {
-    auto& st = loop_.plant.state();
-    st.fill(0.0);
-    for (int i = 0; i < n_; ++i) st[static_cast<std::size_t>(i)] = x[i];
+    loop_.plant.set_state(std::span<const double>(x, static_cast<std::size_t>(n_)));
     auto& sf = loop_.controller.surface();
     sf.e_prev = x[n_];
     sf.integral = integral_ ? x[n_ + 1] : 0.0;
@@ -142,7 +140,7 @@ class WindowMap {
     loop_.controller.clock().reset();
     loop_.controller.feedback_hold()[0] = 0.0;
     for (std::int64_t k = 0; k < p_; ++k) (void)loop_.tick(0.0, 0.0, 0.0);
-    for (int i = 0; i < n_; ++i) y[i] = st[static_cast<std::size_t>(i)];
+    loop_.plant.get_state(std::span<double>(y, static_cast<std::size_t>(n_)));
     y[n_] = sf.e_prev;
     if (integral_) y[n_ + 1] = sf.integral;
     for (int i = 0; i < coeffs_; ++i) y[coeff_off_ + i] = c[static_cast<std::size_t>(i)];

@@ -13,9 +13,11 @@
 
 #include "smlc/control/validate.hpp"
 #include "smlc/kernel/lti_stepper.hpp"
+#include "smlc/kernel/modal_stepper.hpp"
 #include "smlc/kernel/pid.hpp"
 #include "smlc/kernel/simd_lanes.hpp"
 #include "smlc/kernel/smlc.hpp"
+#include "smlc/lti/modal.hpp"
 
 namespace smlc::batch {
 namespace {
@@ -23,7 +25,11 @@ namespace {
 constexpr int W = kLanes;
 using L = Lanes<double, W>;
 using LStatus = std::array<StepStatus, W>;
-using Plant = DiscreteLtiStepper<L, 16, 1, 1>;  // the stepper of sim::LtiPlant<16>, per lane
+// The two steppers of sim::LtiPlant<16>, per lane: modal when every run of the group has a
+// verified modal form (as sim::init_lti_plant decides for each run alone), else dense.
+using DensePlant = DiscreteLtiStepper<L, 16, 1, 1>;
+using ModalPlant = ModalLtiStepper<L, 8>;
+using Form = ModalForm<8>;
 using Pid = PidController<L>;
 using Smlc = SlidingModeLearningController<L, 1>;
 constexpr std::int64_t kBlock = 1024;
@@ -66,7 +72,7 @@ struct Sensor {
   }
 };
 
-template <class Ctrl>
+template <class Ctrl, class Plant>
 struct Group {
   Plant plant{};
   Ctrl ctrl{};
@@ -85,8 +91,8 @@ struct BlockIo {
 };
 
 // sim::ClosedLoop::tick, operation for operation, on W lanes.
-template <class Ctrl>
-inline void advance(Group<Ctrl>& g, std::int64_t n, const BlockIo& io) noexcept {
+template <class Ctrl, class Plant>
+inline void advance(Group<Ctrl, Plant>& g, std::int64_t n, const BlockIo& io) noexcept {
   const L hi(g.limit_a);
   const L lo(-g.limit_a);
   const bool limited = g.limit_a > 0;
@@ -106,16 +112,32 @@ inline void advance(Group<Ctrl>& g, std::int64_t n, const BlockIo& io) noexcept 
 
 // The batched loop, compiled three times; the loader picks the best for the machine (ifunc).
 #define SMLC_BATCH_CLONES __attribute__((target_clones("avx512f", "avx2", "default"), flatten))
-SMLC_BATCH_CLONES void advance_pid(Group<Pid>& g, std::int64_t n, const BlockIo& io) noexcept {
+SMLC_BATCH_CLONES void advance_pid(Group<Pid, DensePlant>& g, std::int64_t n,
+                                   const BlockIo& io) noexcept {
   advance(g, n, io);
 }
-SMLC_BATCH_CLONES void advance_smlc(Group<Smlc>& g, std::int64_t n, const BlockIo& io) noexcept {
+SMLC_BATCH_CLONES void advance_smlc(Group<Smlc, DensePlant>& g, std::int64_t n,
+                                    const BlockIo& io) noexcept {
+  advance(g, n, io);
+}
+SMLC_BATCH_CLONES void advance_pid(Group<Pid, ModalPlant>& g, std::int64_t n,
+                                   const BlockIo& io) noexcept {
+  advance(g, n, io);
+}
+SMLC_BATCH_CLONES void advance_smlc(Group<Smlc, ModalPlant>& g, std::int64_t n,
+                                    const BlockIo& io) noexcept {
   advance(g, n, io);
 }
 #undef SMLC_BATCH_CLONES
 
-void advance_block(Group<Pid>& g, std::int64_t n, const BlockIo& io) { advance_pid(g, n, io); }
-void advance_block(Group<Smlc>& g, std::int64_t n, const BlockIo& io) { advance_smlc(g, n, io); }
+template <class Plant>
+void advance_block(Group<Pid, Plant>& g, std::int64_t n, const BlockIo& io) {
+  advance_pid(g, n, io);
+}
+template <class Plant>
+void advance_block(Group<Smlc, Plant>& g, std::int64_t n, const BlockIo& io) {
+  advance_smlc(g, n, io);
+}
 
 // Per-lane generators of one signal; a signal without noise is the same for every seed and is
 // generated once for the group.
@@ -173,14 +195,9 @@ void init_controller(Ctrl& c, const BatchSpec& spec, const std::array<std::size_
   }
 }
 
-// Runs one lane group: runs idx[0..real) (spare lanes repeat the last one).
-template <class Ctrl>
-void run_group(const BatchSpec& spec, const std::array<std::size_t, W>& idx, int real,
-               std::vector<RunResult>& results) {
-  const double fs = spec.sample_rate_hz;
-  const double dt = 1.0 / fs;
-  auto group = std::make_unique<Group<Ctrl>>();
-  Group<Ctrl>& g = *group;
+// Sets up the group's plant lanes (dense: the matrices; modal: each run's form).
+void init_plant(DensePlant& plant, const BatchSpec& spec, const std::array<std::size_t, W>& idx,
+                const std::vector<Form>& /*forms*/) {
   LanePack a, b, c, d;
   for (int l = 0; l < W; ++l) {
     const StateSpace& p = spec.runs[idx[static_cast<std::size_t>(l)]].plant;
@@ -189,7 +206,26 @@ void run_group(const BatchSpec& spec, const std::array<std::size_t, W>& idx, int
     c.m[l] = &p.C();
     d.m[l] = &p.D();
   }
-  if (!g.plant.init(a, b, c, d)) throw std::logic_error("smlc: batch plant init failed");
+  if (!plant.init(a, b, c, d)) throw std::logic_error("smlc: batch plant init failed");
+}
+void init_plant(ModalPlant& plant, const BatchSpec& /*spec*/, const std::array<std::size_t, W>& idx,
+                const std::vector<Form>& forms) {
+  for (int l = 0; l < W; ++l) {
+    if (!plant.set_lane(forms[idx[static_cast<std::size_t>(l)]], l)) {
+      throw std::logic_error("smlc: batch modal plant init failed");
+    }
+  }
+}
+
+// Runs one lane group: runs idx[0..real) (spare lanes repeat the last one).
+template <class Ctrl, class Plant>
+void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
+               const std::array<std::size_t, W>& idx, int real, std::vector<RunResult>& results) {
+  const double fs = spec.sample_rate_hz;
+  const double dt = 1.0 / fs;
+  auto group = std::make_unique<Group<Ctrl, Plant>>();
+  Group<Ctrl, Plant>& g = *group;
+  init_plant(g.plant, spec, idx, forms);
   init_controller(g.ctrl, spec, idx, dt);
   g.sensor.resolution_um = spec.sensor.resolution_um;
   g.sensor.inv_resolution = spec.sensor.resolution_um > 0 ? 1.0 / spec.sensor.resolution_um : 0.0;
@@ -262,10 +298,11 @@ void run_group(const BatchSpec& spec, const std::array<std::size_t, W>& idx, int
   }
 }
 
-// Runs that may share a lane group: same controller kind and structure, same plant size.
-bool same_group(const RunSpec& a, const RunSpec& b) {
+// Runs that may share a lane group: same controller kind and structure, same plant size and
+// realisation (modal or dense, from modal_ok).
+bool same_group(const RunSpec& a, const RunSpec& b, bool modal_a, bool modal_b) {
   if (a.controller.kind != b.controller.kind) return false;
-  if (a.plant.nstates() != b.plant.nstates()) return false;
+  if (a.plant.nstates() != b.plant.nstates() || modal_a != modal_b) return false;
   if (a.controller.kind == sim::ControllerKind::kPid) {
     return (a.controller.pid.u_limit_a > 0) == (b.controller.pid.u_limit_a > 0);
   }
@@ -282,13 +319,16 @@ struct GroupPlan {
   std::array<std::size_t, W> idx{};
   int real = 0;
   sim::ControllerKind kind = sim::ControllerKind::kPid;
+  bool modal = false;
 };
 
-std::vector<GroupPlan> plan_groups(const BatchSpec& spec) {
+// forms[i]: run i's modal form; modal_ok[i]: whether it verified (sim::init_lti_plant's rule).
+std::vector<GroupPlan> plan_groups(const BatchSpec& spec, const std::vector<char>& modal_ok) {
   std::vector<std::vector<std::size_t>> classes;
   for (std::size_t i = 0; i < spec.runs.size(); ++i) {
     auto it = std::find_if(classes.begin(), classes.end(), [&](const auto& cls) {
-      return same_group(spec.runs[cls.front()], spec.runs[i]);
+      return same_group(spec.runs[cls.front()], spec.runs[i], modal_ok[cls.front()] != 0,
+                        modal_ok[i] != 0);
     });
     if (it == classes.end()) {
       classes.push_back({i});
@@ -301,6 +341,7 @@ std::vector<GroupPlan> plan_groups(const BatchSpec& spec) {
     for (std::size_t first = 0; first < cls.size(); first += W) {
       GroupPlan p;
       p.kind = spec.runs[cls[first]].controller.kind;
+      p.modal = modal_ok[cls[first]] != 0;
       p.real = static_cast<int>(std::min<std::size_t>(W, cls.size() - first));
       for (int l = 0; l < W; ++l) {
         p.idx[static_cast<std::size_t>(l)] = cls[first + std::min<std::size_t>(l, p.real - 1)];
@@ -382,7 +423,12 @@ BatchResult run_batch(const BatchSpec& spec) {
     if (spec.record_e) r.e_um.reserve(static_cast<std::size_t>(recorded));
     if (spec.record_u) r.u_a.reserve(static_cast<std::size_t>(recorded));
   }
-  const std::vector<GroupPlan> plans = plan_groups(spec);
+  std::vector<Form> forms(spec.runs.size());
+  std::vector<char> modal_ok(spec.runs.size());
+  for (std::size_t i = 0; i < spec.runs.size(); ++i) {
+    modal_ok[i] = modal_form(spec.runs[i].plant, forms[i]).ok ? 1 : 0;
+  }
+  const std::vector<GroupPlan> plans = plan_groups(spec, modal_ok);
   out.groups = static_cast<int>(plans.size());
   int threads =
       spec.threads == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : spec.threads;
@@ -392,10 +438,15 @@ BatchResult run_batch(const BatchSpec& spec) {
     for (std::size_t gi = static_cast<std::size_t>(t); gi < plans.size();
          gi += static_cast<std::size_t>(threads)) {
       const GroupPlan& p = plans[gi];
-      if (p.kind == sim::ControllerKind::kPid) {
-        run_group<Pid>(spec, p.idx, p.real, out.runs);
+      const bool pid = p.kind == sim::ControllerKind::kPid;
+      if (pid && p.modal) {
+        run_group<Pid, ModalPlant>(spec, forms, p.idx, p.real, out.runs);
+      } else if (pid) {
+        run_group<Pid, DensePlant>(spec, forms, p.idx, p.real, out.runs);
+      } else if (p.modal) {
+        run_group<Smlc, ModalPlant>(spec, forms, p.idx, p.real, out.runs);
       } else {
-        run_group<Smlc>(spec, p.idx, p.real, out.runs);
+        run_group<Smlc, DensePlant>(spec, forms, p.idx, p.real, out.runs);
       }
     }
   };

@@ -1,7 +1,7 @@
 // The long run of issue 7: 1e9 samples (1e4 s at 100 kHz) of the SMLC on the VCM under d1 and
 // measurement noise, on the fastest path (the simulator's run_block over the kernel and the
-// DiscreteLtiStepper, the disturbance and noise generated block by block, nothing recorded):
-// phase drift, coefficient drift, memory. And the cost of leakage.
+// plant stepper the simulator uses, the disturbance and noise generated block by block, nothing
+// recorded): phase drift, coefficient drift, memory. And the cost of leakage.
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -13,6 +13,7 @@
 #include "rig.hpp"
 #include "smlc/faults/faults.hpp"
 #include "smlc/kernel/phase_clock.hpp"
+#include "smlc/sim/simulation.hpp"
 
 namespace smlc::faults {
 namespace {
@@ -51,7 +52,7 @@ FaultRow long_run(std::int64_t samples) {
   row.command = "smlc faults --only long_run --long-run-samples " + fmt(double(samples));
   const StateSpace plant = vcm_plant();
   sim::ClosedLoop<Plant, Smlc> loop;
-  (void)loop.plant.init(plant.A(), plant.B(), plant.C(), plant.D());
+  (void)sim::init_lti_plant(loop.plant, plant);
   (void)loop.controller.init(smlc_config(), kDt);
   loop.configure(sim::SensorConfig{}, sim::ActuatorConfig{}, 1, kDt);
   SignalGenerator dist(d1(), kFs, 1, "input_disturbance");

@@ -68,8 +68,9 @@ Bench::Bench(const StateSpace& plant, const SignalSpec& dist, const PidConfig& p
              const SmlcConfig& smc, const SignalSpec& meas, std::uint64_t seed)
     : disturbance(dist, kFs, seed, "input_disturbance"),
       measurement(meas, kFs, seed, "measurement") {
-  if (!pd.plant.init(plant.A(), plant.B(), plant.C(), plant.D()) ||
-      !smlc.plant.init(plant.A(), plant.B(), plant.C(), plant.D())) {
+  // The simulator's plant set-up (modal when it verifies), so that a scenario with the same
+  // events gives these loops' bits.
+  if (!sim::init_lti_plant(pd.plant, plant) || !sim::init_lti_plant(smlc.plant, plant)) {
     throw std::invalid_argument("fault rig: the plant does not fit the 16-state stepper");
   }
   if (pd.controller.init(pdc, kDt) != InitStatus::kOk ||

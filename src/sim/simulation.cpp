@@ -8,6 +8,7 @@
 
 #include "smlc/control/validate.hpp"
 #include "smlc/kernel/phase_clock.hpp"
+#include "smlc/lti/modal.hpp"
 
 namespace smlc::sim {
 namespace {
@@ -105,10 +106,8 @@ Plant make_plant(const SimulationSpec& spec) {
   if constexpr (std::is_same_v<Plant, Lti>) {
     const StateSpace& sys = spec.plant.discrete;
     Lti p;
-    p.init(sys.A(), sys.B(), sys.C(), sys.D());
-    for (std::size_t i = 0; i < spec.plant.initial_state.size(); ++i) {
-      p.state()[i] = spec.plant.initial_state[i];
-    }
+    init_lti_plant(p, sys);
+    p.set_state(spec.plant.initial_state);
     return p;
   } else {
     return NlPlant{spec.plant.nonlinear->clone()};
@@ -289,6 +288,14 @@ double steady_peak(const ControllerResult& r, const LoopRun& run, double fs, dou
 bool starts_with(const std::string& s, const char* p) { return s.rfind(p, 0) == 0; }
 
 }  // namespace
+
+bool init_lti_plant(LtiPlant<16>& plant, const StateSpace& sys, bool prefer_modal) {
+  if (!plant.init(sys.A(), sys.B(), sys.C(), sys.D())) return false;
+  if (!prefer_modal) return true;
+  LtiPlant<16>::Form form;
+  if (modal_form(sys, form).ok) (void)plant.use_modal(form);
+  return true;
+}
 
 std::int64_t period_start_tick(double fs, double period_s, std::int64_t j) {
   const Rational q = find_small_rational(fs * period_s, 1000);

@@ -165,28 +165,10 @@ class SlidingModeLearningController {
   lanes::status_t<Scalar> step(const Vec& error_um, Vec& u_out, Vec* s_out = nullptr,
                                Vec* w_out = nullptr) noexcept {
     if (use_table_) {
-      switch (active_) {
-        case 1:
-          return step_impl<1>(error_um, u_out, s_out, w_out);
-        case 2:
-          return step_impl<2>(error_um, u_out, s_out, w_out);
-        case 3:
-          return step_impl<3>(error_um, u_out, s_out, w_out);
-        case 4:
-          return step_impl<4>(error_um, u_out, s_out, w_out);
-        case 5:
-          return step_impl<5>(error_um, u_out, s_out, w_out);
-        case 6:
-          return step_impl<6>(error_um, u_out, s_out, w_out);
-        case 7:
-          return step_impl<7>(error_um, u_out, s_out, w_out);
-        case 8:
-          return step_impl<8>(error_um, u_out, s_out, w_out);
-        default:
-          break;
-      }
+      if (plain_) return step_table<true>(error_um, u_out, s_out, w_out);
+      return step_table<false>(error_um, u_out, s_out, w_out);
     }
-    return step_impl<0>(error_um, u_out, s_out, w_out);
+    return step_impl<0, false>(error_um, u_out, s_out, w_out);
   }
 
   /// One sample, single degree of freedom. Real-time: yes.
@@ -285,6 +267,7 @@ class SlidingModeLearningController {
     }
     learning_ = (kl_dt_ != Scalar(0)) | (leak_dt_ != Scalar(0));
     leaky_ = lanes::any(leak_dt_ != Scalar(0));
+    plain_ = !boundary_layer_ && !has_limit_ && !leaky_ && lead_ == 0;
   }
 
   // The output on a non-finite input: learned feedforward plus the held feedback, limited.
@@ -296,6 +279,34 @@ class SlidingModeLearningController {
 
   static constexpr int kUnrolledActive = 8;  // table windows with their own code: 1..8
 
+  // The table path: code compiled for the active count (1..kUnrolledActive), and for the
+  // paper's plain law (kPlain: no boundary layer, limit, leakage or lead; the options' tests
+  // compiled out) or any options.
+  template <bool kPlain>
+  lanes::status_t<Scalar> step_table(const Vec& error_um, Vec& u_out, Vec* s_out,
+                                     Vec* w_out) noexcept {
+    switch (active_) {
+      case 1:
+        return step_impl<1, kPlain>(error_um, u_out, s_out, w_out);
+      case 2:
+        return step_impl<2, kPlain>(error_um, u_out, s_out, w_out);
+      case 3:
+        return step_impl<3, kPlain>(error_um, u_out, s_out, w_out);
+      case 4:
+        return step_impl<4, kPlain>(error_um, u_out, s_out, w_out);
+      case 5:
+        return step_impl<5, kPlain>(error_um, u_out, s_out, w_out);
+      case 6:
+        return step_impl<6, kPlain>(error_um, u_out, s_out, w_out);
+      case 7:
+        return step_impl<7, kPlain>(error_um, u_out, s_out, w_out);
+      case 8:
+        return step_impl<8, kPlain>(error_um, u_out, s_out, w_out);
+      default:
+        return step_impl<0, false>(error_um, u_out, s_out, w_out);
+    }
+  }
+
   struct Window {
     int i0;          // wrapped index of the first active shape function
     const Value* z;  // table row (when table mode) or nullptr
@@ -304,8 +315,9 @@ class SlidingModeLearningController {
   };
 
   // The law of step() for K active shape functions from the table (K = 1..kUnrolledActive), or
-  // any window, table or closed form (K = 0: count active_ at run time).
-  template <int K>
+  // any window, table or closed form (K = 0: count active_ at run time). kPlain: the options
+  // are known to be off (plain_), so their tests are constants.
+  template <int K, bool kPlain>
   lanes::status_t<Scalar> step_impl(const Vec& error_um, Vec& u_out, Vec* s_out,
                                     Vec* w_out) noexcept {
     Mask finite = lanes::is_finite(error_um[0]);
@@ -316,14 +328,17 @@ class SlidingModeLearningController {
     if (lanes::none(finite)) [[unlikely]] {
       return step_nonfinite(w, u_out, s_out, w_out);
     }
+    if constexpr (lanes::is_scalar_v<Scalar>) finite = true;  // the one lane is finite here
+    const bool has_limit = !kPlain && has_limit_;
     Vec s;
     std::array<typename SlidingSurface<Scalar>::Candidate, Dof> cand;
     Mask saturated = false;
     for (int d = 0; d < Dof; ++d) {
       cand[d] = surface_[d].evaluate(error_um[d]);
       s[d] = cand[d].s;
-      Scalar u = control_law(w[d], k_, s[d], q_, switching(s[d], inv_phi_, boundary_layer_));
-      if (has_limit_) {
+      Scalar u =
+          control_law(w[d], k_, s[d], q_, switching(s[d], inv_phi_, !kPlain && boundary_layer_));
+      if (has_limit) {
         const Mask over = u > limit_;
         const Mask under = u < -limit_;
         u = lanes::select(over, limit_, lanes::select(under, -limit_, u));
@@ -340,7 +355,7 @@ class SlidingModeLearningController {
     // coefficients exactly zero even when s overflows (0 * inf would be NaN), so the SMLC
     // stays bit-identical to the PD (DESIGN.md section 2).
     const Mask learn = finite & !saturated & learning_;
-    if (lanes::any(learn)) adapt<K>(lead_ == 0 ? now : window<K>(true), s, learn);
+    if (lanes::any(learn)) adapt<K, kPlain>(kPlain || lead_ == 0 ? now : window<K>(true), s, learn);
     for (int d = 0; d < Dof; ++d) surface_[d].commit(error_um[d], cand[d], saturated, finite);
     clock_.advance();
     return lanes::make_status(finite, saturated);
@@ -429,31 +444,32 @@ class SlidingModeLearningController {
   };
 
   // One coefficient's update (learning, then leakage), the lanes in `learn` only.
+  template <bool kPlain>
   static void adapt_one(Scalar* c, Scalar z, const Vec& s, const AdaptGains& g) noexcept {
     for (int d = 0; d < Dof; ++d) {
       c[d] = lanes::select(g.learn, c[d] - g.kl_dt * z * s[d], c[d]);
-      if (g.leaky) c[d] = lanes::select(g.leak, c[d] - g.leak_dt * z * c[d], c[d]);
+      if (!kPlain && g.leaky) c[d] = lanes::select(g.leak, c[d] - g.leak_dt * z * c[d], c[d]);
     }
   }
 
   // Coefficient update of the lanes in `learn` (a scalar calls it only when learn is true).
-  template <int K>
+  template <int K, bool kPlain>
   void adapt(const Window& win, const Vec& s, Mask learn) noexcept {
     const Mask leak = learn & (leak_dt_ != Scalar(0));
-    const AdaptGains g{kl_dt_, leak_dt_, learn, leak, leaky_};
+    const AdaptGains g{kl_dt_, leak_dt_, learn, leak, !kPlain && leaky_};
     const int n = n_;
     Scalar* const base = coeff_.data();
     if constexpr (K > 0) {
       if (win.i0 + K <= n) {  // contiguous
         Scalar* c = base + static_cast<std::size_t>(win.i0) * Dof;
-        for (int a = 0; a < K; ++a) adapt_one(c + a * Dof, z_of<K>(win, a), s, g);
+        for (int a = 0; a < K; ++a) adapt_one<kPlain>(c + a * Dof, z_of<K>(win, a), s, g);
         return;
       }
     }
     const int count = K > 0 ? K : active_;
     int i = win.i0;
     for (int a = 0; a < count; ++a) {
-      adapt_one(base + static_cast<std::size_t>(i) * Dof, z_of<K>(win, a), s, g);
+      adapt_one<kPlain>(base + static_cast<std::size_t>(i) * Dof, z_of<K>(win, a), s, g);
       i = (i + 1 == n) ? 0 : i + 1;
     }
   }
@@ -499,6 +515,7 @@ class SlidingModeLearningController {
   bool has_limit_ = false;
   Mask learning_ = false;  // K_L > 0 or leakage > 0 (per lane)
   bool leaky_ = false;     // leakage > 0 (in any lane)
+  bool plain_ = false;     // no boundary layer, limit, leakage or lead: step_impl<K, true>
   std::uint64_t lead_ = 0;
   std::uint64_t lead_back_ = 0;  // residue offset of lead_ samples (rational clock)
   std::array<SlidingSurface<Scalar>, Dof> surface_{};

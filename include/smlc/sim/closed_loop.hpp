@@ -23,8 +23,10 @@
 #include <concepts>
 #include <cstdint>
 #include <limits>
+#include <span>
 
 #include "smlc/kernel/lti_stepper.hpp"
+#include "smlc/kernel/modal_stepper.hpp"
 #include "smlc/kernel/smlc.hpp"
 #include "smlc/kernel/status.hpp"
 
@@ -46,32 +48,95 @@ concept ControllerModel = requires(C c, double e) {
   c.reset();
 };
 
-/// A discrete LTI plant (SISO, strictly proper: y = C x) on the kernel's DiscreteLtiStepper:
-/// fixed maximum size, fixed-order scalar arithmetic (same bits for a given build).
+/// A discrete LTI plant (SISO, strictly proper: y = C x) on one of the kernel's steppers:
+/// the dense DiscreteLtiStepper (init()), or, after use_modal(), the block-diagonal
+/// ModalLtiStepper of the same system (about a third of the arithmetic per sample; the
+/// simulator's default when smlc::modal_form() succeeds, sim::init_lti_plant()). Both are
+/// fixed-size, fixed-order scalar arithmetic (same bits for a given build); they differ from
+/// each other in the last bits (another rounding of the same system).
 template <int MaxStates = 16>
 class LtiPlant {
  public:
   using Stepper = DiscreteLtiStepper<double, MaxStates, 1, 1>;
-  /// Copies A, B, C (D must be zero; the caller checks). Returns false when too large.
+  using Modal = ModalLtiStepper<double, (MaxStates + 1) / 2>;
+  using Form = typename Modal::Form;
+  /// Copies A, B, C (D must be zero; the caller checks) into the dense stepper and uses it.
+  /// Returns false when too large.
   template <typename MatA, typename MatB, typename MatC, typename MatD>
   bool init(const MatA& a, const MatB& b, const MatC& c, const MatD& d) noexcept {
+    modal_ = false;
     return stepper_.init(a, b, c, d);
   }
+  /// Uses the modal stepper with the form f of the system given to init() (the caller made f
+  /// with smlc::modal_form() from the same matrices). The state restarts at zero. Returns false
+  /// (nothing changed) when f does not fit or its state count differs from init()'s.
+  bool use_modal(const Form& f) noexcept {
+    if (f.states != stepper_.states() || !modal_stepper_.set_lane(f)) return false;
+    v_ = f.v;
+    v_inv_ = f.v_inv;
+    modal_ = true;
+    return true;
+  }
+  /// Whether the modal stepper runs.
+  [[nodiscard]] bool modal() const noexcept { return modal_; }
   /// q = C x, read from the stepper's output prediction (C A) x + (C B) u once it has stepped
-  /// (DiscreteLtiStepper::predicted_output(): the same sum in another rounding, off the serial
-  /// path from u[k] to q[k+1]); C x itself after init, reset or a write to state().
-  [[nodiscard]] double output() const noexcept { return stepper_.predicted_output(); }
+  /// (predicted_output() of either stepper: the same sum in another rounding, off the serial
+  /// path from u[k] to q[k+1]); C x itself after init, reset or set_state().
+  [[nodiscard]] double output() const noexcept {
+    return modal_ ? modal_stepper_.predicted_output() : stepper_.predicted_output();
+  }
   /// One plant step; dt is the plant's own (fixed at discretisation) and is not used.
-  void step(double u, double /*dt*/) noexcept { stepper_.step(u); }
-  void reset() noexcept { stepper_.reset(); }
+  void step(double u, double /*dt*/) noexcept {
+    if (modal_) {
+      modal_stepper_.step(u);
+    } else {
+      stepper_.step(u);
+    }
+  }
+  void reset() noexcept {
+    stepper_.reset();
+    modal_stepper_.reset();
+  }
   [[nodiscard]] int states() const noexcept { return stepper_.states(); }
-  [[nodiscard]] std::array<double, MaxStates>& state() noexcept { return stepper_.state(); }
-  [[nodiscard]] const std::array<double, MaxStates>& state() const noexcept {
-    return stepper_.state();
+  /// Sets the state x in the original coordinates (x.size() <= states(); the rest zero).
+  /// Modal: z = V^-1 x. Real-time: yes (O(n^2)).
+  void set_state(std::span<const double> x) noexcept {
+    const int n = states();
+    std::array<double, MaxStates> full{};
+    for (std::size_t i = 0; i < x.size() && i < static_cast<std::size_t>(n); ++i) full[i] = x[i];
+    if (!modal_) {
+      stepper_.state() = full;
+      return;
+    }
+    for (int b = 0; b < modal_stepper_.blocks(); ++b) {
+      for (int s = 0; s < 2; ++s) {
+        double z = 0.0;
+        for (int i = 0; i < n; ++i) z += v_inv_[2 * b + s][i] * full[i];
+        modal_stepper_.set_modal_state(b, s, z);
+      }
+    }
+  }
+  /// The state in the original coordinates (modal: x = V z). Real-time: yes (O(n^2)).
+  void get_state(std::span<double> x) const noexcept {
+    const int n = std::min<int>(states(), static_cast<int>(x.size()));
+    for (int i = 0; i < n; ++i) {
+      if (!modal_) {
+        x[i] = stepper_.state()[i];
+        continue;
+      }
+      double v = 0.0;
+      for (int b = 0; b < modal_stepper_.blocks(); ++b) {
+        for (int s = 0; s < 2; ++s) v += v_[i][2 * b + s] * modal_stepper_.modal_state(b, s);
+      }
+      x[i] = v;
+    }
   }
 
  private:
   Stepper stepper_{};
+  Modal modal_stepper_{};
+  bool modal_ = false;
+  std::array<std::array<double, Form::kMaxStates>, Form::kMaxStates> v_{}, v_inv_{};
 };
 
 /// Largest whole-sample sensor delay.

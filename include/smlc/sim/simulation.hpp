@@ -186,6 +186,14 @@ struct SimulationResult {
 /// Runs the simulation. Throws std::invalid_argument listing every problem of the spec.
 [[nodiscard]] SimulationResult simulate(const SimulationSpec& spec);
 
+/// Sets up a plant of the harness from a discrete SISO system: the dense stepper, then the
+/// modal one when smlc::modal_form() finds and verifies a block-diagonal form (the default of
+/// every LTI loop the simulator, the batched engine and the faults rig run, so that they agree
+/// bit for bit). Returns false when the system does not fit the dense stepper.
+/// `prefer_modal = false` keeps the dense stepper (the convergence analysis, which sets and
+/// reads the state in the original coordinates every period).
+bool init_lti_plant(LtiPlant<16>& plant, const StateSpace& sys, bool prefer_modal = true);
+
 /// Ticks of the first sample of metric period j (0-based) for rate fs and period T:
 /// ceil(j fs T), exactly in integers when fs T = P/Q with Q <= 1000.
 [[nodiscard]] std::int64_t period_start_tick(double sample_rate_hz, double period_s,
