@@ -30,6 +30,12 @@ target_compile_options(smlc_warnings INTERFACE -Wall -Wextra -Wpedantic -ffp-con
 # (GCC bug 105762) at -O2/-O3: keep those two as warnings, for that compiler only.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   target_compile_options(smlc_warnings INTERFACE -Wno-error=restrict -Wno-error=array-bounds)
+  # With -march=native on an AVX-512 machine, GCC 12 reports -Wmaybe-uninitialized inside its own
+  # avx512fintrin.h (`__Y = __Y`) wherever Eigen's AVX-512 reductions are inlined: hundreds of
+  # false reports that made SMLC_NATIVE=ON fail under -Werror. Off for native builds only.
+  if(SMLC_NATIVE)
+    target_compile_options(smlc_warnings INTERFACE -Wno-maybe-uninitialized)
+  endif()
 endif()
 if(SMLC_SANITIZE)
   target_compile_options(smlc_warnings INTERFACE -fsanitize=address,undefined

@@ -1,9 +1,12 @@
 // Simulation benchmarks (DESIGN.md section 6; items = samples, simulation-samples for the
 // batched engine), on the workload of issue 6: the paper's VCM (9 states: 6 + Pade(3)) at
 // 100 kHz, Eq. (23)'s disturbance at 60 Hz generated per sample, the true error recorded.
-//   BM_LtiStep            the plant stepper alone (DiscreteLtiStepper, 9 states)
+//   BM_LtiStep            the dense plant stepper alone (DiscreteLtiStepper, 9 states)
+//   BM_ModalStep          the modal plant stepper alone (ModalLtiStepper, 5 blocks: the
+//                         simulator's default realisation of the VCM)
 //   BM_ClosedLoopPd       one closed loop, PD, through the simulator's harness (run_block)
-//   BM_ClosedLoopSmlc     the same with the SMLC (N = 25, sp = 1.5 h: 3 active coefficients)
+//   BM_ClosedLoopSmlc     the same with the SMLC (N = 25, sp = 1.5 h: 4 active coefficients)
+//   BM_ClosedLoopSmlcDense  the same on the dense plant stepper (what the modal form gains)
 //   BM_BatchedSmlc/<threads>  32 SMLC runs with gain and plant variations, batched engine
 // Each runs with repetitions and reports mean, median, stddev, min and max over them: the
 // median and the worst case (max time, i.e. min items/s) are what docs/performance.md quotes.
@@ -23,8 +26,10 @@
 #include "smlc/batch/batch.hpp"
 #include "smlc/disturbance/disturbance.hpp"
 #include "smlc/kernel/lti_stepper.hpp"
+#include "smlc/kernel/modal_stepper.hpp"
 #include "smlc/kernel/pid.hpp"
 #include "smlc/kernel/smlc.hpp"
+#include "smlc/lti/modal.hpp"
 #include "smlc/plant/vcm.hpp"
 #include "smlc/sim/closed_loop.hpp"
 #include "smlc/sim/simulation.hpp"
@@ -91,14 +96,34 @@ void BM_LtiStep(benchmark::State& state) {
 }
 BENCHMARK(BM_LtiStep)->Apply(add_statistics);
 
+void BM_ModalStep(benchmark::State& state) {
+  const Workload& w = workload();
+  smlc::ModalForm<8> form;
+  smlc::ModalLtiStepper<double, 8> p;
+  if (!smlc::modal_form(w.plant, form).ok || !p.set_lane(form)) {
+    state.SkipWithError("modal form");
+    return;
+  }
+  std::vector<double> u(4096);
+  for (std::size_t k = 0; k < u.size(); ++k) u[k] = 1e-3 * std::sin(0.0123 * double(k));
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(p.output());
+    p.step(u[k]);
+    k = (k + 1) & 4095;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_ModalStep)->Apply(add_statistics);
+
 // One closed loop through the simulator's own harness, block by block as simulate() runs it:
 // disturbance and (empty) measurement generated per block, the error recorded.
 template <typename Controller, typename Config>
-void closed_loop(benchmark::State& state, const Config& cfg) {
+void closed_loop(benchmark::State& state, const Config& cfg, bool modal = true) {
   const Workload& w = workload();
   using Loop = smlc::sim::ClosedLoop<smlc::sim::LtiPlant<16>, Controller>;
   auto loop = std::make_unique<Loop>();
-  if (!smlc::sim::init_lti_plant(loop->plant, w.plant) || !loop->plant.modal()) {
+  if (!smlc::sim::init_lti_plant(loop->plant, w.plant, modal) || loop->plant.modal() != modal) {
     state.SkipWithError("plant init");
     return;
   }
@@ -134,6 +159,11 @@ void BM_ClosedLoopSmlc(benchmark::State& state) {
   closed_loop<smlc::SlidingModeLearningController<double>>(state, workload().smlc);
 }
 BENCHMARK(BM_ClosedLoopSmlc)->Apply(add_statistics);
+
+void BM_ClosedLoopSmlcDense(benchmark::State& state) {
+  closed_loop<smlc::SlidingModeLearningController<double>>(state, workload().smlc, false);
+}
+BENCHMARK(BM_ClosedLoopSmlcDense)->Apply(add_statistics);
 
 // 32 runs (4 lane groups of 8): K and K_L varied by run, the plant gain and first resonance
 // varied by run; 0.5 s each, the error recorded in full.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <exception>
 #include <limits>
 #include <memory>
@@ -24,6 +25,7 @@ namespace {
 
 constexpr int W = kLanes;
 using L = Lanes<double, W>;
+using LMask = lanes::Mask<double, W>;
 using LStatus = std::array<StepStatus, W>;
 // The two steppers of sim::LtiPlant<16>, per lane: modal when every run of the group has a
 // verified modal form (as sim::init_lti_plant decides for each run alone), else dense.
@@ -217,6 +219,84 @@ void init_plant(ModalPlant& plant, const BatchSpec& /*spec*/, const std::array<s
   }
 }
 
+// Appends lane l's recorded samples of the block starting at tick k0, up to tick k0 + done.
+void record_lane(const BatchSpec& spec, int l, std::int64_t k0, std::int64_t done,
+                 const std::vector<L>& be, const std::vector<L>& bu, LaneAccount& ac,
+                 RunResult& res) {
+  const std::int64_t first = ac.next_record;
+  if (first >= k0 + done) return;
+  const auto count = static_cast<std::size_t>((k0 + done - 1 - first) / spec.decimation + 1);
+  const auto grow = [&](std::vector<double>& v, const std::vector<L>& src) {
+    const std::size_t at = v.size();
+    v.resize(at + count);
+    for (std::size_t j = 0; j < count; ++j) {
+      v[at + j] = src[static_cast<std::size_t>(first - k0) +
+                      j * static_cast<std::size_t>(spec.decimation)][l];
+    }
+  };
+  if (spec.record_e) grow(res.e_um, be);
+  if (spec.record_u) grow(res.u_a, bu);
+  ac.next_record = first + static_cast<std::int64_t>(count) * spec.decimation;
+}
+
+// The accounting of a block in which every real lane is running and stays within the bound
+// (the common case): all lanes at once, per lane the same operations in the same order as
+// sim::simulate (sum of u^2 tick by tick, peak |u|, status counts). Returns false (nothing
+// done) when a lane stopped before or stops in this block: the per-lane path handles that.
+// Compiled per instruction set like the loop (64-bit lane masks are slow on baseline x86-64).
+__attribute__((target_clones("avx512f", "avx2", "default"))) bool account_block(
+    const BatchSpec& spec, const std::array<std::size_t, W>& idx, int real, std::int64_t k0,
+    std::int64_t n, const std::vector<L>& be, const std::vector<L>& bu,
+    const std::vector<LStatus>& bst, double bound, std::array<LaneAccount, W>& acc,
+    std::vector<RunResult>& results) {
+  constexpr double kMax = std::numeric_limits<double>::max();
+  LMask real_lanes(false);
+  for (int l = 0; l < real; ++l) {
+    if (!acc[static_cast<std::size_t>(l)].running) return false;
+    real_lanes.set(l, true);
+  }
+  LMask bad(false);
+  for (std::int64_t i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    // sim::ClosedLoop::check: |e| <= bound and |u| <= max (false for NaN)
+    bad = bad | !((lanes::abs(be[k]) <= L(bound)) & (lanes::abs(bu[k]) <= L(kMax)));
+  }
+  if (lanes::any(bad & real_lanes)) return false;
+  L sum2, peak;
+  for (int l = 0; l < W; ++l) {
+    sum2.set(l, acc[static_cast<std::size_t>(l)].sum_u2);
+    peak.set(l, acc[static_cast<std::size_t>(l)].u_peak);
+  }
+  std::array<std::int64_t, W> nonfinite{}, saturated{};
+  for (std::int64_t i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const L u = bu[k];
+    sum2 = sum2 + u * u;
+    const L au = lanes::abs(u);
+    peak = lanes::select(peak < au, au, peak);  // std::max(peak, |u|)
+    // The W statuses as one word: all kOk (0) in the common case.
+    std::uint64_t word = 0;
+    static_assert(sizeof(LStatus) == sizeof(word) && StepStatus::kOk == StepStatus{0});
+    std::memcpy(&word, bst[k].data(), sizeof word);
+    if (word == 0) continue;
+    for (int l = 0; l < W; ++l) {
+      nonfinite[l] += bst[k][l] == StepStatus::kNonFiniteInput;
+      saturated[l] += bst[k][l] == StepStatus::kSaturated;
+    }
+  }
+  for (int l = 0; l < real; ++l) {
+    LaneAccount& ac = acc[static_cast<std::size_t>(l)];
+    RunResult& res = results[idx[static_cast<std::size_t>(l)]];
+    ac.sum_u2 = sum2[l];
+    ac.u_peak = peak[l];
+    res.nonfinite_measurements += nonfinite[l];
+    res.saturated_ticks += saturated[l];
+    record_lane(spec, l, k0, n, be, bu, ac, res);
+    res.ticks_completed = k0 + n;
+  }
+  return true;
+}
+
 // Runs one lane group: runs idx[0..real) (spare lanes repeat the last one).
 template <class Ctrl, class Plant>
 void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
@@ -252,6 +332,7 @@ void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
     gmeas.fill(n, bm.data());
     gref.fill(n, br.data());
     advance_block(g, n, io);
+    if (account_block(spec, idx, real, k0, n, be, bu, bst, bound, acc, results)) continue;
     bool any_running = false;
     for (int l = 0; l < real; ++l) {
       LaneAccount& ac = acc[static_cast<std::size_t>(l)];
@@ -279,11 +360,7 @@ void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
         ac.sum_u2 += u * u;
         ac.u_peak = std::max(ac.u_peak, std::abs(u));
       }
-      for (; ac.next_record < k0 + done; ac.next_record += spec.decimation) {
-        const auto i = static_cast<std::size_t>(ac.next_record - k0);
-        if (spec.record_e) res.e_um.push_back(be[i][l]);
-        if (spec.record_u) res.u_a.push_back(bu[i][l]);
-      }
+      record_lane(spec, l, k0, done, be, bu, ac, res);
       res.ticks_completed = k0 + done;
       any_running = any_running || ac.running;
     }
