@@ -18,6 +18,7 @@
 /// Real-time: yes (header only, no allocation, no branches on lane data).
 #include <array>
 #include <cstdint>
+#include <cstring>
 #include <type_traits>
 
 #include "smlc/kernel/lanes.hpp"
@@ -176,11 +177,19 @@ constexpr StepStatus make_status(bool finite, bool saturated) noexcept {
   return !finite ? StepStatus::kNonFiniteInput
                  : (saturated ? StepStatus::kSaturated : StepStatus::kOk);
 }
+/// (The codes formed on the mask vectors and narrowed to bytes in one conversion: a per-lane
+/// loop would move every lane out of its register on every sample.)
 template <typename T, int W>
 std::array<StepStatus, W> make_status(Mask<T, W> finite, Mask<T, W> saturated) noexcept {
-  std::array<StepStatus, W> out{};
-  for (int i = 0; i < W; ++i)
-    out[static_cast<std::size_t>(i)] = make_status(finite[i], saturated[i]);
+  using E = typename Mask<T, W>::element;
+  static_assert(static_cast<int>(StepStatus::kNonFiniteInput) == 1 &&
+                static_cast<int>(StepStatus::kSaturated) == 2);
+  const typename Mask<T, W>::Vec code = (~finite.v & E(1)) | (finite.v & saturated.v & E(2));
+  typedef std::uint8_t Bytes __attribute__((vector_size(W)));
+  const Bytes b = __builtin_convertvector(code, Bytes);
+  std::array<StepStatus, W> out;
+  static_assert(sizeof out == sizeof b);
+  std::memcpy(out.data(), &b, sizeof out);
   return out;
 }
 
