@@ -40,41 +40,82 @@ std::string quote(const std::string& s) {
 
 }  // namespace
 
-void write_file_atomic(const fs::path& path, std::string_view content) {
-  const std::string tmp = temp_name_for(path);
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0) {
-    throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(errno));
+AtomicFile::AtomicFile(const fs::path& path) : path_(path), tmp_(temp_name_for(path)) {
+  fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd_ < 0) {
+    throw std::runtime_error("cannot write " + path_.string() + ": " + std::strerror(errno));
   }
-  const char* p = content.data();
-  std::size_t left = content.size();
+}
+
+AtomicFile::~AtomicFile() {
+  if (fd_ >= 0) {
+    ::close(fd_);
+    ::unlink(tmp_.c_str());
+  }
+}
+
+void AtomicFile::fail(int err) {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  ::unlink(tmp_.c_str());
+  throw std::runtime_error("cannot write " + path_.string() + ": " + std::strerror(err));
+}
+
+void AtomicFile::write(std::string_view chunk) {
+  const char* p = chunk.data();
+  std::size_t left = chunk.size();
   while (left > 0) {
-    const ssize_t n = ::write(fd, p, left);
+    const ssize_t n = ::write(fd_, p, left);
     if (n < 0) {
       if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(err));
+      fail(errno);
     }
     p += n;
     left -= static_cast<std::size_t>(n);
   }
-  if (::fsync(fd) != 0 && errno != EINVAL && errno != EROFS) {
-    const int err = errno;
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(err));
-  }
+}
+
+void AtomicFile::commit() {
+  if (::fsync(fd_) != 0 && errno != EINVAL && errno != EROFS) fail(errno);
+  const int fd = fd_;
+  fd_ = -1;
   if (::close(fd) != 0) {
     const int err = errno;
-    ::unlink(tmp.c_str());
-    throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(err));
+    ::unlink(tmp_.c_str());
+    throw std::runtime_error("cannot write " + path_.string() + ": " + std::strerror(err));
   }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+  if (::rename(tmp_.c_str(), path_.c_str()) != 0) {
     const int err = errno;
-    ::unlink(tmp.c_str());
-    throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(err));
+    ::unlink(tmp_.c_str());
+    throw std::runtime_error("cannot write " + path_.string() + ": " + std::strerror(err));
+  }
+}
+
+void write_file_atomic(const fs::path& path, std::string_view content) {
+  AtomicFile f(path);
+  f.write(content);
+  f.commit();
+}
+
+void write_file_atomic_via(const fs::path& path,
+                           const std::function<void(const std::string& tmp)>& write) {
+  const std::string tmp = temp_name_for(path);
+  try {
+    write(tmp);
+    const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0 || (::fsync(fd) != 0 && errno != EINVAL && errno != EROFS)) {
+      const int err = errno;
+      if (fd >= 0) ::close(fd);
+      throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(err));
+    }
+    ::close(fd);
+    if (::rename(tmp.c_str(), path.c_str()) != 0) {
+      throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(errno));
+    }
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
   }
 }
 

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <stdexcept>
 
@@ -70,6 +72,56 @@ std::string mat_header_text() {
          "fixed header for reproducible bytes";
 }
 
+namespace {
+
+// The .mat of a run written to `path` (created or truncated).
+void write_mat(const scenario::RunOutput& run, const std::string& path) {
+  MatFile m(path);
+  const auto n = run.sim.time_s.size();
+  m.column("t_s", run.sim.time_s);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  // A trace cut short by a divergence is padded with NaN (a copy); a complete one is written
+  // as it is (no copy: a long run's traces are most of its memory).
+  std::vector<double> pad;
+  auto padded = [&](const std::vector<double>& v) -> const std::vector<double>& {
+    if (v.size() == n) return v;
+    pad.assign(n, nan);
+    std::copy(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(std::min(v.size(), n)),
+              pad.begin());
+    return pad;
+  };
+  for (std::size_t i = 0; i < run.controllers.size(); ++i) {
+    const auto& c = run.controllers[i];
+    const sim::Trace& t = run.sim.controllers[i].trace;
+    for (const auto& sig : run.scenario.record.signals) {
+      if (sig == "e") m.column("e_" + c.name + "_um", padded(t.e_um));
+      if (sig == "u") m.column("u_" + c.name + "_a", padded(t.u_a));
+      if (sig == "w" && c.learning) m.column("w_" + c.name + "_a", padded(t.w_a));
+      if (sig == "s") m.column("s_" + c.name + "_um_per_s", padded(t.s));
+      if (sig == "y") m.column("y_" + c.name + "_um", padded(t.y_um));
+    }
+    m.column("period_rms_" + c.name + "_um", c.metrics.period_rms_um);
+    m.scalar("steady_rms_" + c.name + "_um", c.metrics.steady_rms_um.value_or(nan));
+    m.scalar("u_rms_" + c.name + "_a", c.metrics.u_rms_a.value_or(nan));
+    m.scalar("u_peak_" + c.name + "_a", c.metrics.u_peak_a.value_or(nan));
+    if (!c.psd.density.empty()) m.column("psd_" + c.name + "_um2_per_hz", c.psd.density);
+  }
+  for (const auto& c : run.controllers) {
+    if (!c.psd.frequency_hz.empty()) {
+      m.column("psd_f_hz", c.psd.frequency_hz);
+      break;
+    }
+  }
+  m.text("summary_json", summary_json(run));
+  m.close();
+}
+
+}  // namespace
+
+void write_mat_file(const scenario::RunOutput& run, const std::filesystem::path& path) {
+  write_file_atomic_via(path, [&](const std::string& tmp) { write_mat(run, tmp); });
+}
+
 std::string mat_bytes(const scenario::RunOutput& run) {
   std::string tmpl = (std::filesystem::temp_directory_path() / "smlc-mat-XXXXXX").string();
   const int fd = ::mkstemp(tmpl.data());
@@ -77,41 +129,11 @@ std::string mat_bytes(const scenario::RunOutput& run) {
   ::close(fd);
   const std::string path = tmpl;
   try {
-    MatFile m(path);
-    const auto n = run.sim.time_s.size();
-    m.column("t_s", run.sim.time_s);
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    auto padded = [&](const std::vector<double>& v) {
-      std::vector<double> out(n, nan);
-      std::copy(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(std::min(v.size(), n)),
-                out.begin());
-      return out;
-    };
-    for (std::size_t i = 0; i < run.controllers.size(); ++i) {
-      const auto& c = run.controllers[i];
-      const sim::Trace& t = run.sim.controllers[i].trace;
-      for (const auto& sig : run.scenario.record.signals) {
-        if (sig == "e") m.column("e_" + c.name + "_um", padded(t.e_um));
-        if (sig == "u") m.column("u_" + c.name + "_a", padded(t.u_a));
-        if (sig == "w" && c.learning) m.column("w_" + c.name + "_a", padded(t.w_a));
-        if (sig == "s") m.column("s_" + c.name + "_um_per_s", padded(t.s));
-        if (sig == "y") m.column("y_" + c.name + "_um", padded(t.y_um));
-      }
-      m.column("period_rms_" + c.name + "_um", c.metrics.period_rms_um);
-      m.scalar("steady_rms_" + c.name + "_um", c.metrics.steady_rms_um.value_or(nan));
-      m.scalar("u_rms_" + c.name + "_a", c.metrics.u_rms_a.value_or(nan));
-      m.scalar("u_peak_" + c.name + "_a", c.metrics.u_peak_a.value_or(nan));
-      if (!c.psd.density.empty()) m.column("psd_" + c.name + "_um2_per_hz", c.psd.density);
-    }
-    for (const auto& c : run.controllers) {
-      if (!c.psd.frequency_hz.empty()) {
-        m.column("psd_f_hz", c.psd.frequency_hz);
-        break;
-      }
-    }
-    m.text("summary_json", summary_json(run));
-    m.close();
-    std::string bytes = read_text_file(path);
+    write_mat(run, path);
+    // Our own file: read whole (read_text_file's 64 MiB guard is for user inputs).
+    std::ifstream in(path, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (in.bad()) throw std::runtime_error("cannot read back the temporary .mat file " + path);
     std::filesystem::remove(path);
     return bytes;
   } catch (...) {

@@ -126,7 +126,12 @@ std::vector<Column> columns(const scenario::RunOutput& run) {
 
 }  // namespace
 
-std::string timeseries_csv(const scenario::RunOutput& run) {
+namespace {
+
+// timeseries.csv row by row into `emit` (a chunk of rows at a time: a long run's file is not
+// held in memory whole when it goes to a file).
+template <typename Emit>
+void timeseries_rows(const scenario::RunOutput& run, Emit&& emit) {
   const auto cols = columns(run);
   std::string out = "t_s";
   for (const auto& c : cols) {
@@ -134,8 +139,8 @@ std::string timeseries_csv(const scenario::RunOutput& run) {
     out += c.name;
   }
   out += "\n";
+  constexpr std::size_t kChunk = 1 << 20;
   const std::vector<double>& t = run.sim.time_s;
-  out.reserve(t.size() * (cols.size() + 1) * 22);
   for (std::size_t k = 0; k < t.size(); ++k) {
     out += shortest(t[k]);
     for (const auto& c : cols) {
@@ -143,8 +148,20 @@ std::string timeseries_csv(const scenario::RunOutput& run) {
       if (k < c.data->size()) out += shortest((*c.data)[k]);
     }
     out += '\n';
+    if (out.size() >= kChunk) {
+      emit(std::string_view(out));
+      out.clear();
+    }
   }
-  return out;
+  emit(std::string_view(out));
+}
+
+}  // namespace
+
+std::string timeseries_csv(const scenario::RunOutput& run) {
+  std::string all;
+  timeseries_rows(run, [&](std::string_view chunk) { all += chunk; });
+  return all;
 }
 
 std::string psd_csv(const scenario::RunOutput& run) {
@@ -175,9 +192,13 @@ std::string psd_csv(const scenario::RunOutput& run) {
 void write_results(const scenario::RunOutput& run, const std::filesystem::path& dir,
                    const WriteOptions& options) {
   ensure_directory(dir);
-  write_file_atomic(dir / "timeseries.csv", timeseries_csv(run));
+  {
+    AtomicFile f(dir / "timeseries.csv");
+    timeseries_rows(run, [&](std::string_view chunk) { f.write(chunk); });
+    f.commit();
+  }
   write_file_atomic(dir / "psd.csv", psd_csv(run));
-  write_file_atomic(dir / (run.scenario.name + ".mat"), mat_bytes(run));
+  write_mat_file(run, dir / (run.scenario.name + ".mat"));
   write_file_atomic(dir / "summary.json", summary_json(run));
   if (options.plots) {
     const std::string d = dir.string();

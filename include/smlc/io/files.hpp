@@ -3,6 +3,7 @@
 /// folder, flush, rename over the target. And the bridge to the Python plotting scripts.
 /// Real-time: no.
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -13,6 +14,33 @@ namespace smlc::io {
 /// the path and the system's reason (missing folder, read-only, disk full, ...). The target is
 /// untouched on failure and no temporary file is left behind.
 void write_file_atomic(const std::filesystem::path& path, std::string_view content);
+
+/// The same for a writer that needs a file name (a library that opens the file itself):
+/// `write(tmp)` creates the temporary file `tmp` in the target's folder; it is then flushed and
+/// renamed over `path`. If `write` throws, the temporary file is removed and the exception
+/// passes on; the target is untouched.
+void write_file_atomic_via(const std::filesystem::path& path,
+                           const std::function<void(const std::string& tmp)>& write);
+
+/// The same, written in pieces (a large file need not be held in memory whole): write() appends
+/// to a temporary file in the target's folder, commit() flushes and renames it over the target.
+/// Destroyed without commit() (an exception on the way), it removes the temporary file and
+/// leaves the target untouched. Errors throw std::runtime_error naming the target path.
+class AtomicFile {
+ public:
+  explicit AtomicFile(const std::filesystem::path& path);
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+  ~AtomicFile();
+  void write(std::string_view chunk);
+  void commit();
+
+ private:
+  [[noreturn]] void fail(int err);
+  std::filesystem::path path_;
+  std::string tmp_;
+  int fd_ = -1;
+};
 
 /// Creates `dir` (and parents) or throws std::runtime_error naming it and why; a path that
 /// exists but is not a directory is an error.

@@ -25,6 +25,8 @@ inline constexpr int kSchemaVersion = 1;
 /// after a divergence: a matrix has no empty cells), per controller its per-period RMS and
 /// headline metrics as scalars, and summary_json as a string.
 [[nodiscard]] std::string mat_bytes(const scenario::RunOutput& run);
+/// The same .mat written to `path` atomically, without holding its bytes in memory.
+void write_mat_file(const scenario::RunOutput& run, const std::filesystem::path& path);
 /// The header text of every .mat smlc writes.
 [[nodiscard]] std::string mat_header_text();
 
