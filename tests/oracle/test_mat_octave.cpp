@@ -1,6 +1,7 @@
 // The .mat export read by Octave (octave-cli): variable values and sizes as smlc wrote them.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cmath>
@@ -23,7 +24,8 @@ TEST(MatOctave, OctaveReadsTheTimeSeriesAndMetrics) {
       fs::path(SMLC_SOURCE_DIR) / "scenarios/examples/vcm_60hz_pd_vs_smlc.toml", o);
   ASSERT_TRUE(r.ok()) << r.problems_text();
   const auto run = smlc::scenario::run_scenario(*r.scenario, {false, false});
-  const fs::path dir = fs::temp_directory_path() / "smlc_test_mat_octave";
+  const fs::path dir =
+      fs::temp_directory_path() / ("smlc_test_mat_octave_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   smlc::io::write_file_atomic(dir / "run.mat", smlc::io::mat_bytes(run));

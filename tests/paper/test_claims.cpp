@@ -1,6 +1,7 @@
 // The paper's claims, one test per claim, each on its scenario (scenarios/*.toml), through the
 // same assess_*() functions that give smlc reproduce its verdicts (src/reproduce/claims.cpp).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -172,7 +173,7 @@ TEST(PaperClaims, Fig2to4BasisFromTheKernel) {
 
 // The multi-run layer: runs come last, each with a name and --set strings.
 TEST(PaperScenarioFiles, RunsAreValidated) {
-  const fs::path dir = fs::temp_directory_path() / "smlc_test_runs";
+  const fs::path dir = fs::temp_directory_path() / ("smlc_test_runs_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const auto write = [&](const std::string& name, const std::string& text) {
     std::ofstream(dir / name) << text;

@@ -3,6 +3,7 @@
 // libmatio opening the file itself), the target appears only at commit; an exception on the way
 // leaves the target as it was and no temporary file in the folder.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -17,9 +18,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() /
-                     ("smlc-atomic-" + name + "-" +
-                      std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
+  const fs::path d =
+      fs::temp_directory_path() / ("smlc-atomic-" + name + "-" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   return d;

@@ -1,5 +1,6 @@
 // Metrics of DESIGN.md section 7 against closed forms, and Welch's PSD against SciPy.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -179,7 +180,8 @@ TEST(Metrics, WelchMatchesScipy) {
   for (std::size_t k = 0; k < x.size(); ++k) {
     x[k] = 0.5 + std::sin(0.05 * static_cast<double>(k)) + 0.2 * noise(rng);
   }
-  const auto dir = std::filesystem::temp_directory_path() / "smlc_test_welch";
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("smlc_test_welch_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   {
     std::ofstream f(dir / "x.txt");

@@ -4,6 +4,7 @@
 // sample; the resolved form with events and runs reloads to the same text; every scenario file
 // of the repository validates.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -39,7 +40,8 @@ sp_over_h = 1.5
 )";
 
 fs::path write(const std::string& name, const std::string& text) {
-  const fs::path dir = fs::temp_directory_path() / "smlc_runs_events_test";
+  const fs::path dir =
+      fs::temp_directory_path() / ("smlc_runs_events_test_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path p = dir / name;
   std::ofstream(p) << text;
