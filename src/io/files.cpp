@@ -99,24 +99,12 @@ void write_file_atomic(const fs::path& path, std::string_view content) {
 
 void write_file_atomic_via(const fs::path& path,
                            const std::function<void(const std::string& tmp)>& write) {
-  const std::string tmp = temp_name_for(path);
-  try {
-    write(tmp);
-    const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0 || (::fsync(fd) != 0 && errno != EINVAL && errno != EROFS)) {
-      const int err = errno;
-      if (fd >= 0) ::close(fd);
-      throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(err));
-    }
-    ::close(fd);
-    if (::rename(tmp.c_str(), path.c_str()) != 0) {
-      throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(errno));
-    }
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
-  }
+  // The writer reopens (truncates) AtomicFile's own temporary file by name: the same inode, so
+  // commit()'s fsync and rename apply to what it wrote; an exception leaves the destructor to
+  // remove it.
+  AtomicFile f(path);
+  write(f.temp_path());
+  f.commit();
 }
 
 void ensure_directory(const fs::path& dir) {

@@ -34,6 +34,8 @@ class AtomicFile {
   ~AtomicFile();
   void write(std::string_view chunk);
   void commit();
+  /// The temporary file's name (for a writer that opens the file itself).
+  [[nodiscard]] const std::string& temp_path() const noexcept { return tmp_; }
 
  private:
   [[noreturn]] void fail(int err);
