@@ -26,6 +26,8 @@ if(SMLC_BUILD_ORACLE_TESTS)
 endif()
 smlc_test_folder(paper)
 smlc_test_folder(faults)
+# The IEEJ HDD benchmark (issue 13): plant, tables, baseline and protocol (SciPy oracle inside).
+smlc_test_folder(benchmark PROPERTIES TIMEOUT 300)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/realtime/CMakeLists.txt)
   add_subdirectory(realtime)
 endif()

@@ -31,6 +31,7 @@ struct BodeOptions {
   std::string plot;
   std::string delay = "pade";
   int pade_order = 3;
+  int ieej_case = 1;
   std::string method = "zoh";
   std::string delay_convention = "table1";
   std::string scenario;  // --scenario FILE: the responses of its loops instead of --plant
@@ -124,6 +125,7 @@ void run_plant_bode(const BodeOptions& o) {
   PlantOptions po;
   po.delay = parse_delay_model(o.delay);
   po.pade_order = o.pade_order;
+  po.ieej_case = o.ieej_case;
   po.method = parse_c2d_method(o.method);
   po.delay_convention = parse_delay_convention(o.delay_convention);
   const bool discrete = o.sample_rate_hz > 0.0;
@@ -135,6 +137,7 @@ void run_plant_bode(const BodeOptions& o) {
                                   : builtin_plant_continuous(o.plant, po);
   const Vector f = frequency_grid(o, discrete, discrete ? 0.5 * o.sample_rate_hz : 0.0);
   std::string title = o.plant;
+  if (o.plant == "ieej_v1") title += " case " + std::to_string(o.ieej_case);
   if (o.plant == "vcm") {
     title += ", delay " + o.delay;
     if (po.delay == DelayModel::kPade) title += " (order " + std::to_string(o.pade_order) + ")";
@@ -226,6 +229,8 @@ void add_bode_command(CLI::App& app) {
   cmd->add_option("--out", opts->out, "Write the CSV to this file (atomically) instead of stdout");
   cmd->add_option("--plot", opts->plot, "Write a PNG Bode plot (magnitude and phase)");
   cmd->add_option("--delay", opts->delay, "Delay model of vcm: pade | exact | none")
+      ->capture_default_str();
+  cmd->add_option("--case", opts->ieej_case, "ieej_v1: the benchmark case 1..30")
       ->capture_default_str();
   cmd->add_option("--pade-order", opts->pade_order, "Pade order 1..10 (the paper: 3)")
       ->capture_default_str();

@@ -21,5 +21,6 @@ void add_margins_command(CLI::App& app);
 void add_analyze_command(CLI::App& app);
 void add_reproduce_command(CLI::App& app);
 void add_faults_command(CLI::App& app);
+void add_benchmark_command(CLI::App& app);
 
 }  // namespace smlc::cli

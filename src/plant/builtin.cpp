@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "../lti/detail.hpp"
+#include "smlc/plant/ieej.hpp"
 
 namespace smlc {
 
@@ -61,7 +62,10 @@ double effective_delay_s(const PlantOptions& o) {
 
 std::vector<BuiltinPlantInfo> builtin_plants() {
   return {{"vcm", "the paper's VCM, Eq. (22) with Table 1: k/s^2 + two resonances, delay Td"},
-          {"vcm_rigid", "the nominal rigid-body model k/s^2 (Table 1's k), no delay"}};
+          {"vcm_rigid", "the nominal rigid-body model k/s^2 (Table 1's k), no delay"},
+          {"ieej_v1",
+           "the IEEJ HDD benchmark's plant (IEEJ.md), case 1..30: 7 modes, loop gain, 10 us "
+           "delay; A -> tracks"}};
 }
 
 bool is_builtin_plant(const std::string& name) {
@@ -87,6 +91,16 @@ VcmParameters resolved(const PlantOptions& o) {
 
 StateSpace builtin_plant_continuous(const std::string& name, const PlantOptions& o) {
   require_known(name);
+  if (name == "ieej_v1") {
+    const ieej::IeejModel m = ieej::ieej_case(o.ieej_case);
+    if (o.delay == DelayModel::kNone) return ieej::ieej_delay_free(m);
+    if (o.delay == DelayModel::kExact) {
+      fail(
+          "delay = exact: an exact delay exists only in discrete time (ieej_v1 continuous: "
+          "choose pade or none)");
+    }
+    return series(pade_ss(m.delay_s, o.pade_order), ieej::ieej_delay_free(m));
+  }
   if (name == "vcm_rigid") return vcm_rigid_body(o.vcm);
   return vcm_continuous(resolved(o), o.delay, o.pade_order);
 }
@@ -98,6 +112,12 @@ StateSpace builtin_plant_discrete(const std::string& name, double sample_rate_hz
     fail("sample_rate_hz = " + fmt(sample_rate_hz) + ": must be finite and > 0 Hz");
   }
   const double t = 1.0 / sample_rate_hz;
+  if (name == "ieej_v1" && o.delay == DelayModel::kExact) {
+    if (o.method != C2dMethod::kZoh) {
+      fail("method: delay = exact is a ZOH discretisation: method must be zoh");
+    }
+    return ieej::ieej_discrete(ieej::ieej_case(o.ieej_case), t);
+  }
   if (name == "vcm" && o.delay == DelayModel::kExact) {
     if (o.method != C2dMethod::kZoh) {
       fail("method: delay = exact is a ZOH discretisation: method must be zoh");
@@ -113,6 +133,41 @@ std::string builtin_plant_description(const std::string& name, const PlantOption
   std::ostringstream s;
   const VcmParameters& p = o.vcm;
   const char* methods[] = {"zoh", "tustin", "matched"};
+  if (name == "ieej_v1") {
+    const ieej::IeejModel m = ieej::ieej_case(o.ieej_case);
+    s << "ieej_v1: IEEJ HDD benchmark V1, case " << m.case_number << " (model " << m.model
+      << ", loop gain " << fmt(m.loop_gain) << ")\n"
+      << "  P(s) = (1 + dK) Kf/m/Tp sum_i g_i/(s^2 + 2 zeta_i w_i s + w_i^2) e^{-Td s}, Kf/m/Tp = "
+      << fmt(ieej::kForceGain) << " track/(A s^2), Td = " << fmt(m.delay_s) << " s ("
+      << to_string(o.delay) << ")\n";
+    for (int i = 0; i < ieej::kModes; ++i) {
+      s << "  mode " << i + 1 << ": Fn = " << fmt(m.fn_hz[i]) << " Hz, zeta = " << fmt(m.zeta[i])
+        << ", g = " << fmt(m.g[i]) << "\n";
+    }
+    if (sample_rate_hz > 0) {
+      s << "  discrete: fs = " << fmt(sample_rate_hz) << " Hz, method "
+        << methods[static_cast<int>(o.method)] << "\n";
+    } else {
+      s << "  continuous\n";
+    }
+    s << "  input: u, coil current (A); output: head position (track)\n  states:\n";
+    int k = 0;
+    if (o.delay == DelayModel::kPade) {
+      for (int i = 0; i < o.pade_order; ++i)
+        s << "    x" << k++ << ": Pade delay state " << i << "\n";
+    }
+    for (int i = 0; i < ieej::kModes; ++i) {
+      s << "    x" << k++ << ": mode " << i + 1 << " position (track)\n";
+      s << "    x" << k++ << ": mode " << i + 1 << " velocity (track/s)\n";
+    }
+    if (o.delay == DelayModel::kExact && sample_rate_hz > 0) {
+      const DelaySplit d = split_delay(m.delay_s, 1.0 / sample_rate_hz);
+      for (int j = 1; j <= d.stored_inputs; ++j) {
+        s << "    x" << k++ << ": stored input u[k-" << j << "] (A)\n";
+      }
+    }
+    return s.str();
+  }
   if (name == "vcm_rigid") {
     s << "vcm_rigid: P(s) = k/s^2, k = " << fmt(p.gain)
       << " um/(A s^2); input u (A), output q (um)\n";

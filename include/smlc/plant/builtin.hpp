@@ -3,6 +3,8 @@
 ///   vcm        Eq. (22) with Table 1: rigid body + two resonances (5.2, 6.1 kHz) + delay T_d
 ///              (Pade order 3 by default, exact discrete delay or none selectable).
 ///   vcm_rigid  the nominal rigid-body model k/s^2 (no resonances, no delay).
+///   ieej_v1    the IEEJ HDD benchmark's plant, case PlantOptions::ieej_case (smlc/plant/ieej.hpp):
+///              7 modes, loop gain factor, 10 us delay; input A, output tracks.
 /// Units: input current A, output position um, time s. Real-time: no (setup).
 #include <string>
 #include <vector>
@@ -31,6 +33,7 @@ struct PlantOptions {
   int pade_order = 3;                    ///< 1..10 (the paper: 3)
   DelayConvention delay_convention = DelayConvention::kTable1;
   C2dMethod method = C2dMethod::kZoh;  ///< discretisation (delay pade/none; exact needs zoh)
+  int ieej_case = 1;                   ///< ieej_v1: the benchmark case, 1..30
 };
 
 /// The Table 1 keys accepted by set_vcm_parameter: k, f1_hz, f2_hz, zeta1, zeta2, gamma1,
