@@ -168,7 +168,7 @@ TEST(Validation, VcmAndRegistry) {
   EXPECT_INVALID_ARG(parse_delay_convention("half"),
                      "delay_convention = \"half\": must be one of table1 (alias full), transport");
   EXPECT_INVALID_ARG(builtin_plant_continuous("vcm2"),
-                     "plant = \"vcm2\": unknown built-in plant (known: vcm, vcm_rigid)");
+                     "plant = \"vcm2\": unknown built-in plant (known: vcm, vcm_rigid, ieej_v1)");
   VcmParameters q;
   EXPECT_INVALID_ARG(set_vcm_parameter(q, "K", 1.0),
                      "vcm parameter \"K\": unknown key (Table 1 keys: k, f1_hz, f2_hz, zeta1, "
