@@ -72,8 +72,11 @@ void run_analyze_scenario(const AnalyzeOptions& o) {
   for (const scenario::ControllerConfig& c : s.controllers) {
     if (!c.learning) continue;
     ++learning;
-    const analysis::ConvergenceReport r =
-        analysis::analyze_convergence(scenario::convergence_inputs(s, c));
+    analysis::ConvergenceInputs in = scenario::convergence_inputs(s, c);
+    in.progress = [&](const std::string& line) {
+      std::cerr << "smlc analyze: controllers." << c.name << ": " << line << "\n";
+    };
+    const analysis::ConvergenceReport r = analysis::analyze_convergence(in);
     if (o.json) {
       all[c.name] = {{"verdict", analysis::to_string(r.verdict)},
                      {"convergence_factor", r.exact.factor_per_period},
@@ -160,9 +163,13 @@ void run_analyze(const AnalyzeOptions& o) {
     in.method = analysis::EigenMethod::kDense;
   } else if (o.method == "iterative") {
     in.method = analysis::EigenMethod::kIterative;
+  } else if (o.method == "structured") {
+    in.method = analysis::EigenMethod::kStructured;
   } else {
-    throw std::invalid_argument("--method = " + o.method + ": must be auto, dense or iterative");
+    throw std::invalid_argument("--method = " + o.method +
+                                ": must be auto, dense, structured or iterative");
   }
+  in.progress = [](const std::string& line) { std::cerr << "smlc analyze: " << line << "\n"; };
   const analysis::ConvergenceReport r = analysis::analyze_convergence(in);
   if (o.json) {
     nlohmann::json j;
@@ -179,6 +186,7 @@ void run_analyze(const AnalyzeOptions& o) {
     j["dimension"] = r.exact.dimension;
     j["method"] = r.exact.method;
     j["eigensolver_converged"] = r.exact.converged;
+    j["accuracy"] = r.exact.accuracy;
     j["phase_limit_hz"] = std::isfinite(r.frequency.phase_limit_hz)
                               ? nlohmann::json(r.frequency.phase_limit_hz)
                               : nlohmann::json(nullptr);
@@ -250,7 +258,7 @@ void add_analyze_command(CLI::App& app) {
   cmd->add_option("--delay", o->delay, "Plant delay model: pade | exact")->capture_default_str();
   cmd->add_option("--delay-convention", o->delay_convention, "table1 | transport")
       ->capture_default_str();
-  cmd->add_option("--method", o->method, "Eigenvalues: auto | dense | iterative")
+  cmd->add_option("--method", o->method, "Eigenvalues: auto | dense | structured | iterative")
       ->capture_default_str();
   cmd->add_flag("--json", o->json, "Print JSON instead of text");
   cmd->callback([o] { run_analyze(*o); });

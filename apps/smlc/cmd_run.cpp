@@ -32,7 +32,9 @@ scenario::RunOutput run_one(const scenario::Scenario& s, const std::filesystem::
   std::vector<scenario::ControllerOutcome> predicted;
   std::vector<std::string> warnings;
   if (ro.analyze) {
-    scenario::predict_convergence(s, predicted, warnings);
+    scenario::predict_convergence(s, predicted, warnings, [&](const std::string& line) {
+      std::cerr << who << "analysis: " << line << "\n";
+    });
     for (const auto& w : warnings) std::cerr << who << "warning: " << w << "\n";
   }
   ro.analyze = false;

@@ -5,6 +5,7 @@
 
 #include "smlc/faults/bad_input.hpp"
 #include "smlc/faults/faults.hpp"
+#include "smlc/faults/large_basis.hpp"
 
 namespace smlc::faults {
 namespace {
@@ -71,6 +72,8 @@ const std::vector<FaultCase>& fault_cases() {
          return rows;
        }},
       {"leakage", "Leakage", false, [](const FaultOptions&) { return one(leakage_cost()); }},
+      {"analysis_large_basis", "Convergence analysis, large basis", false,
+       [](const FaultOptions&) { return large_basis_analysis(); }},
       {"long_run", "Long run", true,
        [](const FaultOptions& o) { return one(long_run(o.long_run_samples)); }},
       {"fuzz_replay", "Fuzz corpus replay", false,

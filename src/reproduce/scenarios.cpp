@@ -236,6 +236,10 @@ void predict_run(scenario::RunOutput& output) {
       in.frequency_grid_points = 2000;
       o.convergence = analysis::analyze_convergence(in);
       const analysis::ConvergenceReport& r = *o.convergence;
+      if (r.verdict == analysis::Verdict::kUndetermined) {
+        output.warnings.push_back("controllers." + c.name +
+                                  ": convergence not determined (no verdict): " + r.exact.accuracy);
+      }
       if (r.verdict == analysis::Verdict::kDiverges ||
           r.verdict == analysis::Verdict::kFeedbackUnstable) {
         std::ostringstream w;

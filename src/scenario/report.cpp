@@ -1,5 +1,6 @@
 #include "smlc/scenario/report.hpp"
 
+#include <cmath>
 #include <cstdio>
 
 namespace smlc::scenario {
@@ -30,7 +31,10 @@ std::string headline_table(const RunOutput& run) {
       return p ? std::to_string(*p) : std::string("never");
     };
     std::optional<double> factor;
-    if (c.convergence) factor = c.convergence->exact.factor_per_period;
+    // No factor when the analysis gave no verdict (NaN: not certified).
+    if (c.convergence && std::isfinite(c.convergence->exact.factor_per_period)) {
+      factor = c.convergence->exact.factor_per_period;
+    }
     std::string status = to_string(c.status);
     if (c.diverged_at_s) {
       char at[64];

@@ -121,7 +121,8 @@ analysis::ConvergenceInputs convergence_inputs(const Scenario& s, const Controll
 }
 
 void predict_convergence(const Scenario& s, std::vector<ControllerOutcome>& out,
-                         std::vector<std::string>& warnings) {
+                         std::vector<std::string>& warnings,
+                         const std::function<void(const std::string&)>& progress) {
   for (const ControllerConfig& c : s.controllers) {
     if (!c.learning) continue;
     ControllerOutcome* o = nullptr;
@@ -135,8 +136,18 @@ void predict_convergence(const Scenario& s, std::vector<ControllerOutcome>& out,
       o->learning = true;
     }
     try {
-      o->convergence = analysis::analyze_convergence(convergence_inputs(s, c));
+      analysis::ConvergenceInputs in = convergence_inputs(s, c);
+      if (progress) {
+        in.progress = [&](const std::string& line) {
+          progress("controllers." + c.name + ": " + line);
+        };
+      }
+      o->convergence = analysis::analyze_convergence(in);
       const auto& r = *o->convergence;
+      if (r.verdict == analysis::Verdict::kUndetermined) {
+        warnings.push_back("controllers." + c.name +
+                           ": convergence not determined (no verdict): " + r.exact.accuracy);
+      }
       if (r.verdict == analysis::Verdict::kDiverges ||
           r.verdict == analysis::Verdict::kFeedbackUnstable) {
         char buf[160];

@@ -8,9 +8,12 @@
 #include <cstdio>
 #include <limits>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include "smlc/analysis/convergence.hpp"
+#include "smlc/faults/large_basis.hpp"
+#include "smlc/kernel/smlc.hpp"
 #include "smlc/plant/vcm.hpp"
 #include "smlc/sim/simulation.hpp"
 
@@ -28,6 +31,7 @@ struct Setting {
   double natural_gain;  // K_L h / K
   double sp_over_h;
   int lead;
+  double f0_hz = 60.0;  // the learning period T = 1/f0 and the disturbance's fundamental
 };
 
 SmlcConfig smlc_config(const Setting& s) {
@@ -35,7 +39,7 @@ SmlcConfig smlc_config(const Setting& s) {
   c.K = kK;
   c.Lambda = kLambda;
   c.N = s.n;
-  c.period_s = 1.0 / 60.0;
+  c.period_s = 1.0 / s.f0_hz;
   const double h = c.period_s / c.N;
   c.KL = s.natural_gain * kK / h;
   c.sp_s = s.sp_over_h * h;
@@ -61,8 +65,8 @@ sim::SimulationResult run(const Setting& s, int periods, bool record_w = false,
   sim::SimulationSpec spec;
   spec.plant.discrete = plant();
   spec.sample_rate_hz = kFs;
-  spec.ticks = static_cast<std::int64_t>(std::ceil(periods * kFs / 60.0));
-  spec.input_disturbance.sinusoids.push_back(eq23_disturbance(60.0));
+  spec.ticks = static_cast<std::int64_t>(std::ceil(periods * kFs / s.f0_hz));
+  spec.input_disturbance.sinusoids.push_back(eq23_disturbance(s.f0_hz));
   sim::ControllerSpec pd;
   pd.name = "pd";
   pd.pid.K = kK;
@@ -77,31 +81,16 @@ sim::SimulationResult run(const Setting& s, int periods, bool record_w = false,
   return sim::simulate(spec);
 }
 
-// The per-period factor measured from a trace: the state's deviation from the periodic steady
-// state shrinks (or grows) by M each repeat window of P samples (m periods), and so does
-// D_w = RMS over window w of e[k] - e[k - P]. Asymptotically D_w / D_(w-1) -> rho(M); the
-// simulated factor per period is the geometric mean of that ratio over the last `windows`
-// windows before D reaches the rounding floor of e (D_w < 1e-12 RMS(e over window w); the floor
-// itself, measured, is ~3e-14 RMS(e)), taken as the m-th root.
+// The per-period factor measured from a trace (analysis::simulated_factor_per_period): the
+// state's deviation from the periodic steady state shrinks (or grows) by M each repeat window of
+// P samples (m periods), and so does D_w = RMS over window w of e[k] - e[k - P]. Asymptotically
+// D_w / D_(w-1) -> rho(M); the simulated factor per period is the geometric mean of that ratio
+// over the last `windows` windows before D reaches the rounding floor of e (D_w < 1e-12 RMS(e
+// over window w); the floor itself, measured, is ~3e-14 RMS(e)), taken as the m-th root.
 double measured_factor(const std::vector<double>& e, std::int64_t p, std::int64_t m, int windows) {
-  std::vector<double> d;
-  for (std::int64_t w = 1; (w + 1) * p <= static_cast<std::int64_t>(e.size()); ++w) {
-    double acc = 0, acc_e = 0;
-    for (std::int64_t k = w * p; k < (w + 1) * p; ++k) {
-      const double ek = e[static_cast<std::size_t>(k)];
-      const double x = ek - e[static_cast<std::size_t>(k - p)];
-      acc += x * x;
-      acc_e += ek * ek;
-    }
-    if (!(acc > 1e-24 * acc_e)) break;
-    d.push_back(std::sqrt(acc / static_cast<double>(p)));
-  }
-  const auto n = static_cast<int>(d.size());
-  EXPECT_GT(n, windows) << "too few windows above the floor";
-  if (n <= windows) return std::numeric_limits<double>::quiet_NaN();
-  const double ratio =
-      d[static_cast<std::size_t>(n - 1)] / d[static_cast<std::size_t>(n - 1 - windows)];
-  return std::pow(ratio, 1.0 / static_cast<double>(windows * m));
+  const double f = analysis::simulated_factor_per_period(e, p, m, windows);
+  EXPECT_TRUE(std::isfinite(f)) << "too few windows above the floor";
+  return f;
 }
 
 struct Case {
@@ -223,6 +212,101 @@ TEST(ConvergencePaper, SmallNConvergesAndLearnsMinusTheDisturbance) {
   for (; j < r.size(); ++j) EXPECT_NEAR(r[j] / final_rms, 1.0, 0.1) << "period " << j + 1;
   // And far below the PD.
   EXPECT_LT(final_rms, 0.01 * res.controllers[0].period_rms_um.back());
+}
+
+// Issue 17 item 13: large bases at f0 = 1 Hz (P = 100 000 samples in one period; dimension
+// 1010 and 5010): the structured method certifies the factor (Arnoldi took 287 s on N = 5000 and
+// its failure printed "converges with factor 0"), and the simulation from rest shows it: N = 1000
+// (basis content 500 Hz, within the 974 Hz phase limit) converges, N = 5000 (content 2500 Hz,
+// 1528 harmonics beyond the limit) first decays, as its low harmonics learn, then grows at the
+// predicted rate. The rows of the faults suite (smlc faults --only analysis_large_basis) run the
+// prediction and the simulation; their windows and tolerances are stated there.
+TEST(ConvergencePaper, LargeBasisAt1HzPredictedFactorMatchesSimulatedDecay) {
+  const std::vector<faults::FaultRow> rows = faults::large_basis_analysis();
+  ASSERT_EQ(rows.size(), 2u);
+  for (const faults::FaultRow& r : rows) {
+    std::printf("%s: %s\n", r.id.c_str(), r.measured.c_str());
+    EXPECT_EQ(r.values.at("certified"), 1.0) << r.measured;
+    EXPECT_EQ(r.values.at("dimension"), r.id.ends_with("N1000") ? 1010 : 5010);
+    EXPECT_TRUE(r.pass) << r.smlc << "\n" << r.measured;
+  }
+  EXPECT_LT(rows[0].values.at("predicted"), 1.0);  // N = 1000 converges
+  EXPECT_GT(rows[1].values.at("predicted"), 1.0);  // N = 5000 diverges
+}
+
+// Issue 12 item 5, a loop that is not the paper's: the PD of the paper with a lag filter
+// F(s) = (1 + s/wz)/(1 + s/wp) (wz = 2 pi 60, wp = 2 pi 20 rad/s: x3 gain below 20 Hz, 3 deg of
+// lag at the 700 Hz crossover; Tustin) on its feedback path only, w~ at the plant input and the
+// learning signal the PD's surface (s = v/K). The analysis takes the loop as G = w~ -> s from
+// compose_learning_loop; the simulation runs the real kernel, with its feedback part
+// v = u - w~ = -K s through F. Predicted against simulated as above.
+TEST(ConvergencePaper, LagFilteredPdLoopPredictedFactorMatchesSimulatedDecay) {
+  const Setting st{25, 1.0, 0.0, 0};
+  const SmlcConfig c = smlc_config(st);
+  const double dt = 1.0 / kFs, fs = kFs;
+  const double cz = 2.0 / (dt * 2.0 * std::numbers::pi * 60.0);
+  const double cp = 2.0 / (dt * 2.0 * std::numbers::pi * 20.0);
+  const double b0 = (cz + 1) / (cp + 1), b1 = (1 - cz) / (cp + 1), a1 = (1 - cp) / (cp + 1);
+  Matrix fa(1, 1), fb(1, 1), fc(1, 1), fd(1, 1);
+  fa << -a1;
+  fb << 1.0;
+  fc << b1 - a1 * b0;
+  fd << b0;
+  const StateSpace lag(fa, fb, fc, fd, dt);
+  Matrix ca(1, 1), cb(1, 1), cc(1, 1), cd(1, 1);  // C(z) = K (fs (1 - z^-1) + Lambda)
+  ca << 0.0;
+  cb << 1.0;
+  cc << -kK * fs;
+  cd << kK * (fs + kLambda);
+  analysis::LoopParts parts;
+  parts.plant = plant();
+  parts.feedback = StateSpace(ca, cb, cc, cd, dt);
+  parts.filters = lag;
+  parts.signal_gain = 1.0 / kK;
+  int feedback_states = 0;
+  analysis::ConvergenceInputs in;
+  in.learning_loop = analysis::compose_learning_loop(parts, &feedback_states);
+  in.feedback_states = feedback_states;
+  in.sample_rate_hz = kFs;
+  in.smlc = c;
+  const auto pred = analysis::analyze_convergence(in);
+  ASSERT_TRUE(pred.exact.converged) << pred.exact.accuracy;
+  EXPECT_LT(pred.exact.feedback_factor_per_period, 1.0);
+  const double paper = predict(st).exact.factor_per_period;
+  // The simulation: the kernel's u = w~ - K s; v = u - w~ through F; the plant gets F v + w~ + d.
+  SlidingModeLearningController<double, 1> k;
+  ASSERT_EQ(k.init(c, dt), InitStatus::kOk);
+  const StateSpace& p = plant();
+  Vector x = Vector::Zero(p.nstates());
+  double xf = 0;
+  const CompositeSinusoid d1 = eq23_disturbance(60.0);
+  const int periods = 90;
+  const auto ticks = static_cast<std::int64_t>(std::ceil(periods * kFs / 60.0));
+  std::vector<double> e(static_cast<std::size_t>(ticks));
+  for (std::int64_t i = 0; i < ticks; ++i) {
+    const double th = 2.0 * std::numbers::pi * 60.0 * static_cast<double>(i) / kFs;
+    double d = d1.bias;
+    for (const auto& h : d1.harmonics) d += h.amplitude * std::sin(h.order * th + h.phase_rad);
+    const double y = (p.C() * x)(0);
+    e[static_cast<std::size_t>(i)] = y;
+    const auto r = k.step(y);
+    const double v = r.u - r.w;
+    const double yf = fc(0, 0) * xf + fd(0, 0) * v;
+    xf = fa(0, 0) * xf + v;
+    x = p.A() * x + p.B().col(0) * (yf + r.w + d);
+  }
+  // 10 windows (30 periods): the dominant eigenvalue is a complex pair, whose beat makes the
+  // ratio of single windows oscillate by about 1 % around it (8 windows: 1.2 % off, 10: 0.4 %).
+  const double meas = measured_factor(e, pred.exact.window_samples, pred.exact.window_periods, 10);
+  std::printf(
+      "PD + lag filter, N = 25, K_L h/K = 1: predicted %.5f (paper loop %.5f), "
+      "simulated %.5f\n",
+      pred.exact.factor_per_period, paper, meas);
+  EXPECT_NEAR(meas / pred.exact.factor_per_period, 1.0, 0.01);
+  // The filter matters: its phase lag at the low harmonics turns the paper loop's 0.74 per
+  // period into a divergence at 1.88 (the analysis and the simulation agree).
+  EXPECT_LT(paper, 1.0);
+  EXPECT_GT(pred.exact.factor_per_period, 1.5);
 }
 
 }  // namespace

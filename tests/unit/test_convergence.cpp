@@ -4,9 +4,12 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <vector>
 
 #include "smlc/analysis/convergence.hpp"
 #include "smlc/plant/vcm.hpp"
+#include "smlc/sim/closed_loop.hpp"
 
 namespace {
 
@@ -133,6 +136,185 @@ TEST(Convergence, ValidationNamesTheProblem) {
     EXPECT_NE(m.find("plant.dt = 1e-05 s: must equal 1/sample_rate_hz"), std::string::npos) << m;
     EXPECT_NE(m.find("smlc.N"), std::string::npos) << m;
   }
+}
+
+}  // namespace
+
+namespace {
+
+using namespace smlc;
+using namespace smlc::analysis;
+
+// The learning loop G (w~ -> s) is the kernel's own loop: with K_L = 0 an input disturbance d
+// enters the simulator's closed loop where w~ does (u = w~ - K s, the plant driven by u + d), so
+// the kernel's s is G applied to d. Both are linear recursions of the same system in other
+// arithmetic orders: agreement to 1e-12 of max |s| is rounding.
+TEST(ConvergenceLoop, LearningLoopIsTheKernelsLoopFromWToS) {
+  for (const double gamma : {0.0, 3e5}) {
+    ConvergenceInputs in = inputs(25, 0.0);
+    in.smlc.Gamma = gamma;
+    const StateSpace g = smlc_learning_loop(in.plant, in.smlc);
+    EXPECT_EQ(g.nstates(), in.plant.nstates() + (gamma != 0 ? 2 : 1));
+    sim::ClosedLoop<sim::LtiPlant<16>, SlidingModeLearningController<double, 1>> loop;
+    ASSERT_TRUE(loop.plant.init(in.plant.A(), in.plant.B(), in.plant.C(), in.plant.D()));
+    ASSERT_EQ(loop.controller.init(in.smlc, 1.0 / kFs), InitStatus::kOk);
+    loop.configure(sim::SensorConfig{}, sim::ActuatorConfig{}, 1, 1.0 / kFs);
+    Vector x = Vector::Zero(g.nstates());
+    double worst = 0, peak = 0;
+    for (int k = 0; k < 4000; ++k) {
+      const double t = k / kFs;
+      const double d = std::sin(2 * std::numbers::pi * 700 * t) +
+                       0.3 * std::cos(2 * std::numbers::pi * 4321 * t);
+      const double s_kernel = loop.tick(d, 0.0, 0.0).s;
+      const double s_g = (g.C() * x)(0) + g.D()(0, 0) * d;
+      x = g.A() * x + g.B().col(0) * d;
+      worst = std::max(worst, std::abs(s_kernel - s_g));
+      peak = std::max(peak, std::abs(s_kernel));
+    }
+    EXPECT_GT(peak, 0.0);
+    EXPECT_LT(worst, 1e-12 * peak) << "Gamma = " << gamma;
+  }
+}
+
+// K G is the map w~ -> K s of the frequency check (learning_loop_response), to rounding.
+TEST(ConvergenceLoop, LearningLoopResponseIsKTimesG) {
+  const ConvergenceInputs in = inputs(25, 1.0);
+  Vector f(4);
+  f << 1.0, 300.0, 974.0, 6000.0;
+  const ComplexVector t = learning_loop_response(in, f);
+  const ComplexVector gr = frequency_response(smlc_learning_loop(in.plant, in.smlc), f);
+  for (Eigen::Index i = 0; i < f.size(); ++i) {
+    EXPECT_LT(std::abs(in.smlc.K * gr(i) - t(i)), 1e-10 * std::abs(t(i))) << f(i);
+  }
+}
+
+struct StructuredCase {
+  int n;
+  double natural_gain;
+  double sp_over_h;
+  int lead;
+  double leakage_per_s;
+  double period_s;
+};
+
+// The structured (co-moving) method against the dense eigenvalues of M, on windows with one
+// shape function per step (b = 1: 20 Hz, N = 200) and with several (60 Hz: P = 5000 samples
+// over m = 3 periods, b = 3), with a kernel span, the phase lead and leakage. Tolerance 1e-8:
+// Newton stops at steps of 1e-13 in log lambda_F, i.e. g x 1e-13 ~ 1e-11 in rho(M); the dense
+// solver's rounding on a dominant eigenvalue of these non-normal maps is ~1e-12.
+TEST(ConvergenceStructured, MatchesDense) {
+  const std::vector<StructuredCase> cases = {
+      {100, 1.0, 0.0, 0, 0.0, 1.0 / 60.0},  {25, 3.0, 1.5, 0, 0.0, 1.0 / 60.0},
+      {100, 1.0, 0.0, 16, 0.0, 1.0 / 60.0}, {200, 1.0, 0.0, 0, 0.0, 1.0 / 20.0},
+      {50, 1.0, 0.5, 3, 20.0, 1.0 / 40.0},
+  };
+  for (const StructuredCase& c : cases) {
+    ConvergenceInputs in = inputs(c.n, c.natural_gain, c.period_s);
+    in.smlc.sp_s = c.sp_over_h * c.period_s / c.n;
+    in.smlc.lead_samples = c.lead;
+    in.smlc.leakage_per_s = c.leakage_per_s;
+    in.method = EigenMethod::kDense;
+    const ExactCheck d = exact_check(in);
+    in.method = EigenMethod::kStructured;
+    const ExactCheck s = exact_check(in);
+    ASSERT_TRUE(s.converged) << s.accuracy;
+    EXPECT_NE(s.method.find("structured"), std::string::npos);
+    EXPECT_FALSE(s.rational_approximation);
+    EXPECT_NEAR(s.rho_window / d.rho_window, 1.0, 1e-8) << "N = " << c.n << ": " << s.accuracy;
+    EXPECT_NEAR(s.dominant_eigenvalue.real(), d.dominant_eigenvalue.real(), 1e-8 * d.rho_window);
+    EXPECT_NEAR(std::abs(s.dominant_eigenvalue.imag()), std::abs(d.dominant_eigenvalue.imag()),
+                1e-8 * d.rho_window);
+    EXPECT_NEAR(s.feedback_factor_per_period / d.feedback_factor_per_period, 1.0, 1e-9);
+  }
+}
+
+// A window without shift symmetry (10 Hz: P = 10000 samples, N = 1999 prime: gcd 1) and a state
+// too large for the dense method: analysed at the nearby period with 5 samples per shape
+// function, and the report says so.
+TEST(ConvergenceStructured, NoSymmetryUsesANearbyPeriodAndSaysSo) {
+  ConvergenceInputs in = inputs(1999, 1.0, 0.1);
+  const ConvergenceReport r = analyze_convergence(in);
+  EXPECT_TRUE(r.exact.converged) << r.exact.accuracy;
+  EXPECT_TRUE(r.exact.rational_approximation);
+  EXPECT_EQ(r.exact.window_samples, 1999 * 5);
+  EXPECT_NEAR(r.exact.period_used_s, 0.09995, 1e-15);
+  EXPECT_NE(r.exact.accuracy.find("nearby T'"), std::string::npos) << r.exact.accuracy;
+  EXPECT_NE(r.verdict, Verdict::kUndetermined);
+}
+
+// An eigensolver that did not converge gives no verdict, never "converges".
+TEST(ConvergenceStructured, UnconvergedEigensolverGivesNoVerdict) {
+  ConvergenceInputs in = inputs(100, 1.0);
+  in.method = EigenMethod::kIterative;
+  in.iterative_max_restarts = 1;
+  const ConvergenceReport r = analyze_convergence(in);
+  EXPECT_FALSE(r.exact.converged);
+  EXPECT_EQ(r.verdict, Verdict::kUndetermined);
+  EXPECT_TRUE(std::isnan(r.exact.factor_per_period));
+  const std::string text = format_report(r);
+  EXPECT_EQ(text.rfind("verdict: NONE", 0), 0u) << text;
+  EXPECT_EQ(text.find("CONVERGES"), std::string::npos) << text;
+  EXPECT_STREQ(to_string(r.verdict), "undetermined");
+}
+
+// Progress lines reach the callback on a long analysis.
+TEST(ConvergenceStructured, ReportsProgress) {
+  ConvergenceInputs in = inputs(1000, 1.0, 1.0);
+  std::vector<std::string> lines;
+  in.progress = [&](const std::string& l) { lines.push_back(l); };
+  const ExactCheck e = exact_check(in);
+  EXPECT_TRUE(e.converged) << e.accuracy;
+  EXPECT_FALSE(lines.empty());
+}
+
+}  // namespace
+
+namespace {
+
+using namespace smlc;
+using namespace smlc::analysis;
+
+// The paper's loop from its parts: C(z) = K (fs (1 - z^-1) + Lambda) in negative feedback, w~ at
+// the plant input, s = C e / K. Same G as smlc_learning_loop (same frequency response to
+// rounding), and the same exact factor through ConvergenceInputs::learning_loop.
+TEST(ConvergenceLoop, ComposedPaperLoopIsSmlcLearningLoop) {
+  const ConvergenceInputs paper = inputs(25, 1.0);
+  const double fs = kFs;
+  Matrix ca(1, 1), cb(1, 1), cc(1, 1), cd(1, 1);
+  ca << 0.0;
+  cb << 1.0;
+  cc << -kK * fs;
+  cd << kK * (fs + kLambda);
+  LoopParts parts;
+  parts.plant = paper.plant;
+  parts.feedback = StateSpace(ca, cb, cc, cd, 1.0 / fs);
+  parts.signal_gain = 1.0 / kK;
+  int fb = -1;
+  const StateSpace g = compose_learning_loop(parts, &fb);
+  EXPECT_EQ(fb, paper.plant.nstates() + 1);
+  Vector f(4);
+  f << 1.0, 300.0, 974.0, 6000.0;
+  const ComplexVector a = frequency_response(g, f);
+  const ComplexVector b = frequency_response(smlc_learning_loop(paper.plant, paper.smlc), f);
+  for (Eigen::Index i = 0; i < f.size(); ++i) {
+    EXPECT_LT(std::abs(a(i) - b(i)), 1e-10 * std::abs(b(i))) << f(i);
+  }
+  ConvergenceInputs in = paper;
+  in.learning_loop = g;
+  in.feedback_states = fb;
+  const ExactCheck e1 = exact_check(paper);
+  const ExactCheck e2 = exact_check(in);
+  // The same system in another realisation: the dense eigenvalues agree to rounding (1e-9 on
+  // this non-normal map).
+  EXPECT_NEAR(e2.factor_per_period / e1.factor_per_period, 1.0, 1e-9);
+  EXPECT_NEAR(e2.feedback_factor_per_period / e1.feedback_factor_per_period, 1.0, 1e-6);
+  // Bad parts are named.
+  LoopParts bad = parts;
+  bad.feedback = StateSpace(ca, cb, cc, cd, 0.5 / fs);
+  EXPECT_THROW((void)compose_learning_loop(bad), std::invalid_argument);
+  ConvergenceInputs wrong = in;
+  wrong.feedback_states = 99;
+  EXPECT_THROW((void)exact_check(wrong), std::invalid_argument);
 }
 
 }  // namespace

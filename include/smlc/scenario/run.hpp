@@ -1,4 +1,5 @@
 #pragma once
+#include <functional>
 /// Running a validated scenario: the simulator's spec from the scenario, the convergence
 /// prediction of each learning controller, the run, and the metrics of DESIGN.md sections 6-7
 /// computed from the streamed record (every sample, whatever the recording decimation).
@@ -64,9 +65,12 @@ struct RunOutput {
 };
 
 /// The prediction alone (for warnings before a run and `smlc analyze`): one outcome per
-/// learning controller with `convergence` set, and warnings for predicted divergence.
+/// learning controller with `convergence` set, and warnings for predicted divergence and for
+/// an analysis that gives no verdict. `progress` (optional) receives the analysis' progress
+/// lines, each prefixed with "controllers.NAME: ".
 void predict_convergence(const Scenario& s, std::vector<ControllerOutcome>& out,
-                         std::vector<std::string>& warnings);
+                         std::vector<std::string>& warnings,
+                         const std::function<void(const std::string&)>& progress = {});
 
 /// Runs the scenario. Throws std::runtime_error when the simulator refuses the spec (a bug:
 /// the scenario was validated) and std::invalid_argument passes through.
