@@ -461,7 +461,7 @@ class StructuredMap {
                                                          double* near_theta = nullptr) const {
     const double two_pi = 2.0 * std::numbers::pi;
     const auto deg = static_cast<double>(degree_);
-    const double h_max = two_pi / (2.0 * deg);
+    const double h_max = two_pi / (8.0 * deg);
     auto deflated = [&](double theta) {
       return det(Complex(r, theta)) * std::polar(1.0, -std::fmod(deg * theta, two_pi));
     };
@@ -475,7 +475,7 @@ class StructuredMap {
         return std::nullopt;
       }
       const double delta = std::arg(qn / q);
-      if (std::abs(delta) > 0.5) {
+      if (std::abs(delta) > 0.25) {
         h *= 0.5;
         if (h < 1e-15) return std::nullopt;
         continue;
@@ -603,25 +603,25 @@ StructuredResult structured_rho(const StructuredMap& map, const ConvergenceInput
   }
   double theta = 0;
   (void)count(hi, &theta);
-  out.certified = true;
-  out.log_rho_m = 0.5 * (lo + hi);
-  out.dominant_m = std::polar(std::exp(out.log_rho_m), 0.0);
-  std::string where = "angle not resolved";
-  // The dominant root: Newton from the closest approach of the circle; kept when it lies in
-  // the bracket (else the largest Newton root when it does, else only rho is known).
+  // The dominant root: Newton from the closest approach of the circle, or the largest Newton
+  // root; certified only when a root is found inside the bracket (the count and a root agree).
   for (const Complex start : {Complex(hi / g, theta), best}) {
     if (!std::isfinite(start.real())) continue;
     const std::optional<Complex> z = map.newton(start);
     if (z && g * z->real() >= lo - 1e-9 && g * z->real() <= hi + 1e-9) {
+      out.certified = true;
       out.dominant_m = std::exp(g * *z);
       out.log_rho_m = g * z->real();
-      where = "dominant root by Newton";
-      break;
+      out.detail =
+          "rho(M) certified to 1e-6 relative: no root of the reduced determinant outside, and "
+          "the dominant root by Newton inside, the bracket (argument principle, " +
+          std::to_string(counts) + " bisection steps; " + std::to_string(found) + " of " +
+          std::to_string(deg) + " Newton starts converged)";
+      return out;
     }
   }
-  out.detail = "rho(M) certified to 1e-6 relative by counting roots (argument principle, " +
-               std::to_string(counts) + " bisection steps; " + where + "; " +
-               std::to_string(found) + " of " + std::to_string(deg) + " Newton starts converged)";
+  out.detail = "the root count bracketed rho(M) at " + num(std::exp(0.5 * (lo + hi))) +
+               " but no root was found there";
   return out;
 }
 
