@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "smlc/kernel/lti_controller.hpp"
 #include "smlc/kernel/lti_stepper.hpp"
 #include "smlc/kernel/pid.hpp"
 #include "smlc/kernel/smlc.hpp"
@@ -75,6 +76,23 @@ int main() {
   check(lti.init(a, b, c, d), "float LTI stepper init");
   for (int k = 0; k < 100; ++k) lti.step(1.0f);
   check(lti.output_state_only() > 0.0f, "float LTI stepper moves");
+
+  // A float PID-like block at Ts and a notch at Ts/2 in a learning plug-in.
+  std::array<smlc::LtiBlock<float, 4>, 2> blocks;
+  const std::array<double, 3> pid_num{2.1e-3, -4.0e-3, 1.9e-3}, pid_den{1.0, -1.6, 0.6};
+  const std::array<double, 3> n_num{0.98, -1.9, 0.98}, n_den{1.0, -1.9, 0.96};
+  check(blocks[0].init_tf(pid_num, pid_den, 1) == smlc::InitStatus::kOk, "float block init");
+  check(blocks[1].init_tf(n_num, n_den, 2) == smlc::InitStatus::kOk, "float notch init");
+  smlc::LearningPlugin<float, 2, 4> plug;
+  check(plug.init(cfg, 1e-5, blocks, 2, smlc::InjectionPoint::kBeforeFilters,
+                  smlc::LearningSignal::kSurface) == smlc::InitStatus::kOk,
+        "float plug-in init");
+  float plug_u = 0;
+  for (int k = 0; k < 2000; ++k) {
+    plug_u = plug.step(0.1f * std::sin(0.0377f * static_cast<float>(k))).u;
+    plug_u += plug.step_substep(1);
+  }
+  check(std::isfinite(plug_u) && plug_u != 0.0f, "float plug-in output");
 
   if (failures == 0) std::puts("kernel: float, -fno-exceptions -fno-rtti: ok");
   return failures == 0 ? 0 : 1;

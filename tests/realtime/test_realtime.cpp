@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <vector>
 
+#include "smlc/kernel/lti_controller.hpp"
 #include "smlc/kernel/lti_stepper.hpp"
 #include "smlc/kernel/pid.hpp"
 #include "smlc/kernel/smlc.hpp"
@@ -122,6 +123,10 @@ static_assert(noexcept(std::declval<Smlc1&>().reset()));
 static_assert(noexcept(std::declval<smlc::PidController<double>&>().step(0.0)));
 static_assert(noexcept(std::declval<smlc::DiscreteLtiStepper<double>&>().step(0.0)));
 static_assert(noexcept(std::declval<smlc::PhaseClock&>().advance()));
+static_assert(noexcept(std::declval<smlc::LtiController<double>&>().step(0.0)));
+static_assert(noexcept(std::declval<smlc::LtiController<double>&>().step_substep(1)));
+static_assert(noexcept(std::declval<smlc::LearningPlugin<double>&>().step(0.0)));
+static_assert(noexcept(std::declval<smlc::LearningPlugin<double>&>().step_substep(1)));
 
 double error_at(int k) {
   if (k % 9973 == 5) return std::nan("");  // non-finite samples take the safe path
@@ -221,6 +226,50 @@ TEST(RealTime, LtiStepperNoAllocation) {
   });
   EXPECT_EQ(n, 0);
   EXPECT_TRUE(std::isfinite(sink));
+}
+
+// A PID (2 states) at Ts and two notches at Ts/2 (2 states each), written as difference
+// equations (no design library in this executable: the kernel only).
+std::array<smlc::LtiBlock<double>, 3> pid_and_notches() {
+  std::array<smlc::LtiBlock<double>, 3> b;
+  const std::array<double, 3> pid_num{2.1e-3, -4.0e-3, 1.9e-3}, pid_den{1.0, -1.6, 0.6};
+  const std::array<double, 3> n_num{0.98, -1.9, 0.98}, n_den{1.0, -1.9, 0.96};
+  EXPECT_EQ(b[0].init_tf(pid_num, pid_den, 1), smlc::InitStatus::kOk);
+  EXPECT_EQ(b[1].init_tf(n_num, n_den, 2), smlc::InitStatus::kOk);
+  EXPECT_EQ(b[2].init_tf(n_num, n_den, 2), smlc::InitStatus::kOk);
+  return b;
+}
+
+TEST(RealTime, LtiControllerMultirateNoAllocation) {
+  smlc::LtiController<double> c;
+  ASSERT_EQ(c.init(pid_and_notches(), 2), smlc::InitStatus::kOk);
+  double sink = 0;
+  const long n = allocations_during([&] {
+    for (int k = 0; k < kSteps; ++k) {
+      sink += c.step(error_at(k)).u;
+      sink += c.step_substep(1);
+    }
+  });
+  EXPECT_EQ(n, 0);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
+TEST(RealTime, LearningPluginNoAllocation) {
+  for (const auto learn : {smlc::LearningSignal::kSurface, smlc::LearningSignal::kFeedback}) {
+    smlc::LearningPlugin<double> c;
+    ASSERT_EQ(c.init(config(25, 1.0 / 60.0, 1.5), kDt, pid_and_notches(), 2,
+                     smlc::InjectionPoint::kBeforeFilters, learn),
+              smlc::InitStatus::kOk);
+    double sink = 0;
+    const long n = allocations_during([&] {
+      for (int k = 0; k < kSteps; ++k) {
+        sink += c.step(error_at(k)).u;
+        sink += c.step_substep(1);
+      }
+    });
+    EXPECT_EQ(n, 0);
+    EXPECT_TRUE(std::isfinite(sink));
+  }
 }
 
 }  // namespace
