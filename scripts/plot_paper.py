@@ -27,13 +27,20 @@ import numpy as np  # noqa: E402
 
 DPI = 90  # 8 in = 720 px: the report's width; text stays legible
 PD_STYLE = dict(color="black", linestyle=":", linewidth=1.2)
-COLORS = {"smlc": "tab:blue", "smlc_paper": "tab:red", "smlc_lead": "tab:green"}
+COLORS = {"smlc": "tab:blue", "smlc_paper": "tab:red", "smlc_lead": "tab:green",
+          "smlc_q0": "tab:cyan", "smlc_paper_q0": "tab:pink", "smlc_bl": "tab:purple"}
 LABELS = {
     "pd": "PD",
     "smlc": "SMLC, working setting",
     "smlc_paper": "SMLC, paper's setting (N = 100)",
-    "smlc_lead": "SMLC, N = 100 with phase lead",
+    "smlc_lead": "SMLC, N = 100 with phase lead, Q = 0",
+    "smlc_q0": "SMLC, working setting, Q = 0",
+    "smlc_paper_q0": "SMLC, N = 100, Q = 0",
+    "smlc_bl": "SMLC, working setting, boundary layer",
 }
+# The learners drawn in the error panels (the *_q0 linear references and the sec4 grid are in
+# the per-period and spectrum plots only).
+ERROR_PANELS = ("smlc", "smlc_bl", "smlc_paper", "smlc_lead")
 
 
 def figure(rows, cols, width, height, top=0.45, bottom=0.55, left=0.75, right=0.2, hgap=0.3,
@@ -120,7 +127,9 @@ def label(name, ctl=None):
         extra = f"N = {gains.get('N')}"
         if gains.get("lead_samples"):
             extra += f", lead {gains.get('lead_samples')}"
-        if name not in ("smlc_paper", "smlc_lead"):
+        if gains.get("Q"):
+            extra += f", Q = {1e3 * gains.get('Q'):g} mA"
+        if name not in ("smlc_paper", "smlc_lead", "smlc_paper_q0"):
             text += f" ({extra})"
         if ctl.get("status") == "diverged":
             text += ", diverged"
@@ -281,7 +290,7 @@ def plot_fig5(d):
     folder = os.path.join(d, "fig5")
     summary = load_summary(folder)
     ts = load_csv(os.path.join(folder, "timeseries.csv"))
-    learners = [n for n in summary["controllers"] if n.startswith("smlc")]
+    learners = [n for n in summary["controllers"] if n in ERROR_PANELS]
     fs = summary["config"]["sample_rate_hz"]
     f0 = summary["config"]["disturbance"]["f0_hz"]
     fig = error_figure(summary, ts, learners,
@@ -340,10 +349,14 @@ def plot_fig7(d):
                 marker="o", markersize=4, label="SMLC with noise: (noise run) - (noise alone)")
     ax.semilogy(rp["period"], 100 * rp["repetitive_no_noise_over_pd"], color="tab:orange",
                 linestyle="--", marker="x", markersize=4, label="SMLC without noise")
+    if "repetitive_noise_q0_over_pd" in rp:
+        ax.semilogy(rp["period"], 100 * rp["repetitive_noise_q0_over_pd"], color="tab:cyan",
+                    marker="o", markersize=3, label="SMLC Q = 0 with noise (exact split)")
     ax.axhline(100, label="PD", **PD_STYLE)
     ax.axhline(1, color="gray", linewidth=0.6, linestyle="--", label="1 % of PD")
     decorate(ax, "learning period", "repetitive error, % of PD's RMS",
-             "Fig. 7: the repetitive convergence with noise is that without noise", log=True)
+             "Fig. 7: the error the disturbance adds, with and without noise (every sample)",
+             log=True)
     save(fig, os.path.join(folder, "repetitive.png"))
     clean = next(r for r in summary["runs"] if r["name"] == "no_noise")
     rms = np.array(clean["controllers"]["smlc"]["metrics"]["period_rms_um"], dtype=float)
@@ -352,7 +365,8 @@ def plot_fig7(d):
         ax.semilogy(np.arange(1, rms.size + 1), rms, color="tab:blue", linestyle="--",
                     linewidth=0.8, label="SMLC without noise")
 
-    fig = period_rms_figure(run["controllers"],
+    shown = {k: v for k, v in run["controllers"].items() if k in ("pd", "smlc", "smlc_q0")}
+    fig = period_rms_figure(shown,
                             "Fig. 7: per-period RMS error with noise (the noise floor dominates)",
                             without_noise)
     save(fig, os.path.join(folder, "period_rms.png"))
@@ -468,12 +482,19 @@ def plot_sec4(d):
     runs = summary["runs"]
     fig, axes = figure(1, len(runs), 11, 4, top=0.6, wgap=0.2, sharey=True)
     for ax, r in zip(axes[0], runs):
-        period_rms_axes(ax, r["controllers"])
+        # The N = 100 grid (smlc_n100_*) as thin grey lines, the named controllers in colour.
+        for name, ctl in r["controllers"].items():
+            if name.startswith("smlc_n100_"):
+                rms = np.array(ctl["metrics"]["period_rms_um"], dtype=float)
+                ax.semilogy(np.arange(1, rms.size + 1), rms, color="gray", linewidth=0.5,
+                            alpha=0.6)
+        period_rms_axes(ax, {k: v for k, v in r["controllers"].items()
+                             if not k.startswith("smlc_n100_")})
         fs = r["config"]["sample_rate_hz"]
         decorate(ax, title=f"{fs/1e3:g} kHz ({r['name']})", log=True, title_size=10)
     axes[0, 0].set_ylabel("RMS error per period (um)")
-    fig.suptitle("Section 4: 200 Hz disturbance, N = 100 (d = 0.1 ms) vs N = 10 with phase lead",
-                 fontsize=10)
+    fig.suptitle("Section 4: 200 Hz disturbance, N = 100 (d = 0.1 ms; grey: the sp, KL grid) vs "
+                 "N = 10 with phase lead", fontsize=10)
     save(fig, os.path.join(folder, "period_rms.png"))
 
 

@@ -6,6 +6,7 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -24,6 +25,7 @@
 namespace smlc::reproduce {
 namespace fs = std::filesystem;
 using ojson = nlohmann::ordered_json;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 const std::vector<std::string>& paper_scenario_ids() {
   static const std::vector<std::string> ids = {"fig2to4", "fig5",  "fig6",  "fig7",
@@ -258,18 +260,40 @@ void predict_run(scenario::RunOutput& output) {
   }
 }
 
+double phase_distance_to_minus_180_deg(double phase_deg) {
+  // Distance of phase_deg to the nearest -180 + 360 k: wrap phase + 180 into (-180, 180].
+  double d = std::fmod(phase_deg + 180.0, 360.0);
+  if (d > 180.0) d -= 360.0;
+  if (d <= -180.0) d += 360.0;
+  return std::abs(d);
+}
+
 void pd_loop_margins(const scenario::Scenario& s, RunResult& r) {
   for (const auto& c : s.controllers) {
     if (c.name != "pd") continue;
-    const StateSpace plant = scenario::loop_plant(s);
-    const PidConfig pid = scenario::linear_part(c);
-    const StateSpace loop =
-        analysis::loop_system(plant, pid, s.sensor.delay_samples, analysis::Response::kLoop);
+    // scenario_response: L = C(z) loop_plant(s), where loop_plant already holds the sensor
+    // delay z^-D (it must not be added a second time).
+    const StateSpace loop = scenario::scenario_response(s, c.name, analysis::Response::kLoop);
     r.pd_margins = stability_margins(loop, 0.0, 0.999 * 0.5 * s.sample_rate_hz, 4000);
-    Vector f(1);
-    f[0] = r.pd_margins->crossover_hz;
-    const std::complex<double> l = frequency_response(loop, f)[0];
-    r.pd_first_crossing_phase_margin_deg = 180.0 + std::arg(l) * 180.0 / std::numbers::pi;
+    const std::vector<double>& fc = r.pd_margins->crossings_hz;
+    r.pd_crossing_margins.clear();
+    if (fc.empty()) continue;
+    Vector f(static_cast<Eigen::Index>(fc.size()));
+    for (std::size_t i = 0; i < fc.size(); ++i) f[static_cast<Eigen::Index>(i)] = fc[i];
+    const ComplexVector l = frequency_response(loop, f);
+    r.pd_phase_margin_deg = kInfinity;
+    for (std::size_t i = 0; i < fc.size(); ++i) {
+      RunResult::Crossing x;
+      x.frequency_hz = fc[i];
+      x.phase_deg = std::arg(l[static_cast<Eigen::Index>(i)]) * 180.0 / std::numbers::pi;
+      x.margin_deg = phase_distance_to_minus_180_deg(x.phase_deg);
+      if (x.margin_deg < r.pd_phase_margin_deg) {
+        r.pd_phase_margin_deg = x.margin_deg;
+        r.pd_phase_margin_hz = x.frequency_hz;
+      }
+      r.pd_crossing_margins.push_back(x);
+    }
+    r.pd_first_crossing_phase_margin_deg = r.pd_crossing_margins.front().margin_deg;
   }
 }
 
@@ -278,6 +302,7 @@ namespace {
 struct Job {
   std::size_t scenario = 0;
   std::size_t run = 0;
+  bool full_error = false;  ///< keep every sample of e (needs_full_error)
   scenario::Scenario resolved;
   double cost = 0;  ///< estimated work (ticks x controllers), for scheduling
 };
@@ -313,12 +338,25 @@ RunResult execute(const Job& job, const RunDefinition& def) {
   scenario::RunOptions o;
   o.analyze = false;  // predict_run: the same analysis with a coarser (refined) phase scan
   r.output = scenario::run_scenario(job.resolved, o);
+  if (job.full_error) {
+    // The same deterministic run (same seed, same noise samples) recording e at every tick.
+    scenario::Scenario full = job.resolved;
+    full.record.decimation = 1;
+    full.record.signals = {"e"};
+    scenario::RunOptions fo;
+    fo.analyze = false;
+    fo.psd = false;
+    const scenario::RunOutput f = scenario::run_scenario(full, fo);
+    for (const auto& c : f.sim.controllers) r.full_error_um[c.name] = c.trace.e_um;
+  }
   predict_run(r.output);
   pd_loop_margins(job.resolved, r);
   return r;
 }
 
 }  // namespace
+
+bool needs_full_error(const std::string& id) { return id == "fig7"; }
 
 std::vector<ScenarioResult> run_paper_scenarios(const ReproduceOptions& options) {
   std::vector<std::string> ids;
@@ -375,6 +413,7 @@ std::vector<ScenarioResult> run_paper_scenarios(const ReproduceOptions& options)
       Job j;
       j.scenario = results.size();
       j.run = i;
+      j.full_error = needs_full_error(id);
       j.resolved = *lr.scenario;
       j.cost = static_cast<double>(j.resolved.ticks()) *
                static_cast<double>(j.resolved.controllers.size());

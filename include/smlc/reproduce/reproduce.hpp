@@ -17,6 +17,7 @@
 /// Real-time: no.
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -61,10 +62,26 @@ struct RunResult {
   scenario::RunOutput output;
   /// Set when the run needs allow_undersampled_basis: what validation says without it.
   std::optional<std::string> refused_without_allow;
-  /// Margins of the `pd` baseline's loop (stability_margins: minimum over all 0 dB crossings)
-  /// and the phase margin at its first (lowest) crossing, deg.
+  /// Margins of the `pd` baseline's loop L = C P (P = scenario::loop_plant(): the plant with
+  /// the sensor delay, counted once): stability_margins' gain margin, peak sensitivity and the
+  /// 0 dB crossings. Its phase_margin_deg is signed (180 + the phase at a crossing); the phase
+  /// margins that matter are `pd_crossing_margins` below.
   std::optional<StabilityMargins> pd_margins;
-  double pd_first_crossing_phase_margin_deg = 0;
+  /// Per 0 dB crossing (ascending frequency): the phase of L there, deg in (-180, 180], and the
+  /// phase margin as the distance of that phase to -180 deg + 360 k, in [0, 180].
+  struct Crossing {
+    double frequency_hz = 0;
+    double phase_deg = 0;
+    double margin_deg = 0;
+  };
+  std::vector<Crossing> pd_crossing_margins;
+  double pd_first_crossing_phase_margin_deg = 0;  ///< margin_deg at the first (lowest) crossing
+  double pd_phase_margin_deg = 0;                 ///< the smallest margin_deg over the crossings
+  double pd_phase_margin_hz = 0;                  ///< the crossing where it is taken
+  /// Scenarios whose claims need every sample (fig7): each controller's true error e at every
+  /// tick, kept in memory by a second run at decimation 1 (not written; the traces written stay
+  /// decimated). Empty for the other scenarios.
+  std::map<std::string, std::vector<double>> full_error_um;
   /// Set when this run is another run's (resolved configurations equal apart from the name,
   /// and from the seed when no noise is drawn: the deterministic simulation gives the same
   /// bytes): that run's folder relative to DIR
@@ -76,6 +93,10 @@ struct RunResult {
 /// a 2000-point phase scan, refined by root finding as with the default grid), stored in
 /// `output.controllers[i].convergence`, with a warning per predicted divergence.
 void predict_run(scenario::RunOutput& output);
+
+/// The distance of a phase (deg) to the nearest -180 + 360 k, in [0, 180]: the phase margin at
+/// a 0 dB crossing where the loop's phase is phase_deg (a phase of +90 = -270 is 90 deg away).
+[[nodiscard]] double phase_distance_to_minus_180_deg(double phase_deg);
 
 /// The PD baseline's margins (see RunResult); nullopt without a controller named `pd`.
 void pd_loop_margins(const scenario::Scenario& s, RunResult& r);
@@ -119,6 +140,9 @@ struct ReproduceOptions {
   /// Called once every selected file is read and valid, before the first run starts.
   std::function<void()> runs_start;
 };
+
+/// Whether the claims of paper scenario `id` read RunResult::full_error_um (fig7).
+[[nodiscard]] bool needs_full_error(const std::string& id);
 
 /// Runs the selected paper scenarios. Runs of all scenarios share one pool of threads; a run
 /// whose resolved configuration equals an earlier selected run's (apart from the name, and the
