@@ -1,5 +1,6 @@
 // smlc faults [--only ID,...] [--markdown FILE] [--long-run-samples N] : the fault cases and
 // bad-input checks of issue 7, printed as a table, optionally written as docs/robustness.md.
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 
@@ -27,15 +28,15 @@ void add_faults_command(CLI::App& app) {
       "Example: smlc faults --only dropout_10,glitch\n"
       "         smlc faults --all --markdown docs/robustness.md   (every row, ~4 min)\n"
       "         smlc faults --only long_run                    (1e9 samples, a few minutes)");
-  cmd->add_option("--only", opt->only, "comma-separated ids (prefixes) of the cases to run")
-      ->delimiter(',');
+  auto* only_opt =
+      cmd->add_option("--only", opt->only, "comma-separated ids (prefixes) of the cases to run");
   cmd->add_option("--markdown", opt->markdown, "write the table as Markdown to this file");
   cmd->add_option("--long-run-samples", opt->long_run_samples,
                   "samples of the long run (default 1e9 = 1e4 s at 100 kHz)")
       ->check(CLI::Range(1e3, 1e12));
   cmd->add_flag("--no-cli", opt->no_cli, "skip the command-line robustness rows");
   cmd->add_flag("--all", opt->all, "every case, the long run included (docs/robustness.md)");
-  cmd->callback([opt] {
+  cmd->callback([opt, only_opt] {
     faults::FaultOptions fo;
     fo.long_run_samples = static_cast<std::int64_t>(opt->long_run_samples);
     std::error_code ec;
@@ -50,6 +51,24 @@ void add_faults_command(CLI::App& app) {
                              parent.string() + " does not exist");
       }
     }
+    // Split here, not by CLI11 (which drops empty items): an empty --only, or an empty id in
+    // it, selects nothing and is refused, never taken as "everything".
+    std::vector<std::string> ids;
+    for (const std::string& list : opt->only) {
+      std::size_t start = 0;
+      while (true) {
+        const auto comma = list.find(',', start);
+        ids.push_back(list.substr(start, comma == std::string::npos ? comma : comma - start));
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+      }
+    }
+    if (only_opt->count() > 0 && std::find(ids.begin(), ids.end(), "") != ids.end()) {
+      throw CliExit(2,
+                    "smlc faults: --only: an empty case id (give ids separated by commas, "
+                    "for example --only dropout_10,glitch; without --only every case runs)");
+    }
+    opt->only = ids;
     if (opt->all) {
       opt->only.clear();
       for (const faults::FaultCase& c : faults::fault_cases()) opt->only.push_back(c.id);
@@ -67,6 +86,24 @@ void add_faults_command(CLI::App& app) {
     }
     if (!opt->markdown.empty()) {
       std::string by = "smlc faults --markdown " + opt->markdown;
+      // Split here, not by CLI11 (which drops empty items): an empty --only, or an empty id in
+      // it, selects nothing and is refused, never taken as "everything".
+      std::vector<std::string> ids;
+      for (const std::string& list : opt->only) {
+        std::size_t start = 0;
+        while (true) {
+          const auto comma = list.find(',', start);
+          ids.push_back(list.substr(start, comma == std::string::npos ? comma : comma - start));
+          if (comma == std::string::npos) break;
+          start = comma + 1;
+        }
+      }
+      if (only_opt->count() > 0 && std::find(ids.begin(), ids.end(), "") != ids.end()) {
+        throw CliExit(2,
+                      "smlc faults: --only: an empty case id (give ids separated by commas, "
+                      "for example --only dropout_10,glitch; without --only every case runs)");
+      }
+      opt->only = ids;
       if (opt->all) {
         by = "smlc faults --all --markdown " + opt->markdown;
       } else if (!opt->only.empty()) {

@@ -1,4 +1,5 @@
 // smlc reproduce [--out DIR] [--only fig5,fig8,...]: the paper's study, claim by claim.
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 #include <mutex>
@@ -27,11 +28,14 @@ void add_reproduce_command(CLI::App& app) {
       "DIR/claims.json). Exits 0 whatever the verdicts.\n"
       "Example: smlc reproduce --out smlc-results --only fig5,fig8");
   cmd->add_option("--out", opt->out, "output folder (default: smlc-results)");
-  cmd->add_option("--only", opt->only,
-                  "comma-separated subset of fig2to4,fig5,fig6,fig7,fig8,fig12,fig13,sec4");
-  cmd->add_option("--jobs", opt->jobs, "threads for the simulations (default: all cores)");
+  auto* only_opt =
+      cmd->add_option("--only", opt->only,
+                      "comma-separated subset of fig2to4,fig5,fig6,fig7,fig8,fig12,fig13,sec4");
+  cmd->add_option("--jobs", opt->jobs,
+                  "threads for the simulations, 1 to 1024 (default: all cores)")
+      ->check(CLI::Range(1, 1024));
   cmd->add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
-  cmd->callback([opt] {
+  cmd->callback([opt, only_opt] {
     const auto t0 = std::chrono::steady_clock::now();
     const auto since = [&] {
       return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -40,8 +44,13 @@ void add_reproduce_command(CLI::App& app) {
     ro.scenarios_dir = io::data_dir() / "scenarios";
     ro.jobs = opt->jobs;
     std::stringstream ss(opt->only);
-    for (std::string id; std::getline(ss, id, ',');) {
-      if (!id.empty()) ro.only.push_back(id);
+    for (std::string id; std::getline(ss, id, ',');) ro.only.push_back(id);
+    // An empty --only (or an empty id in it) selects nothing: refused, never "everything".
+    if (only_opt->count() > 0 && (ro.only.empty() || opt->only.back() == ',' ||
+                                  std::find(ro.only.begin(), ro.only.end(), "") != ro.only.end())) {
+      throw CliExit(2, "smlc reproduce: --only \"" + opt->only +
+                           "\": an empty scenario id (give ids separated by commas, for "
+                           "example --only fig5,fig8; without --only every scenario runs)");
     }
     std::mutex mu;
     ro.progress = [&](const std::string& what, double wall_s) {

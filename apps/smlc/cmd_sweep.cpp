@@ -1,6 +1,7 @@
 // smlc sweep FILE --vary key=start:stop:count[:log] ... [--jobs N]: a grid of runs in parallel.
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -37,19 +38,33 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("--vary", opt->vary, "key=start:stop:count[:log] (repeatable; 1 or more)")
       ->required();
   cmd->add_option("--set", opt->set, "override a key for every run: --set key=value");
-  cmd->add_option("--jobs", opt->jobs, "threads (default: all cores)");
+  cmd->add_option("--jobs", opt->jobs, "threads, 1 to 1024 (default: all cores)")
+      ->check(CLI::Range(1, 1024));
   cmd->add_option("--out", opt->out, "output folder (default: smlc-results/<name>-sweep)");
-  cmd->add_option("--metric", opt->metric,
-                  "column to plot (default: the first learning controller's steady_rms_um)");
+  auto* metric_opt =
+      cmd->add_option("--metric", opt->metric,
+                      "column to plot (default: the first learning controller's steady_rms_um)");
   cmd->add_flag("--no-plot", opt->no_plot, "skip the PNG plot");
-  cmd->callback([opt] {
+  cmd->callback([opt, metric_opt] {
     std::vector<scenario::SweepAxis> axes;
     try {
       for (const auto& v : opt->vary) axes.push_back(scenario::parse_axis(v));
+      scenario::check_axes(axes, opt->set);
     } catch (const std::invalid_argument& e) {
       throw CliExit(2, std::string("smlc sweep: ") + e.what());
     }
     const scenario::Scenario s = load_or_exit("sweep", opt->file, opt->set);
+    // The plotted column exists (checked before any run, not after them all).
+    if (metric_opt->count() > 0) {
+      const std::vector<std::string> known = scenario::metric_columns(s, true);
+      if (std::find(known.begin(), known.end(), opt->metric) == known.end()) {
+        std::string list;
+        for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+        throw CliExit(2, "smlc sweep: --metric \"" + opt->metric +
+                             "\": not a numeric column of the table (the columns are " + list +
+                             ")");
+      }
+    }
     const bool tty = ::isatty(2) != 0;
     g_stop.store(false);
     auto* previous = std::signal(SIGINT, on_sigint);

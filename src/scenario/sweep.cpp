@@ -1,8 +1,11 @@
 #include "smlc/scenario/sweep.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <mutex>
+#include <set>
 #include <stdexcept>
 #include <thread>
 
@@ -36,6 +39,7 @@ SweepAxis parse_axis(const std::string& text) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0) throw bad("missing key=");
   SweepAxis a;
+  a.text = text;
   a.key = text.substr(0, eq);
   std::vector<std::string> parts;
   std::size_t start = eq + 1;
@@ -81,6 +85,93 @@ const std::vector<std::string> kMetricColumns = {
     "steady_rms_um",   "peak_to_peak_um", "f0_amplitude_um", "periods_to_10pct",
     "periods_to_1pct", "u_rms_a",         "status",          "convergence_factor"};
 
+std::string axis_text(const SweepAxis& a) {
+  if (!a.text.empty()) return a.text;
+  return a.key + "=" + io::shortest(a.start) + ":" + io::shortest(a.stop) + ":" +
+         std::to_string(a.count) + (a.log ? ":log" : "");
+}
+
+}  // namespace
+
+void check_axes(const std::vector<SweepAxis>& axes, const std::vector<std::string>& sets) {
+  if (axes.empty()) throw std::invalid_argument("--vary: at least one axis is needed");
+  std::set<std::string> keys;
+  for (const SweepAxis& a : axes) {
+    if (!keys.insert(a.key).second) {
+      throw std::invalid_argument(
+          "--vary \"" + axis_text(a) + "\": the key " + a.key +
+          " is already on another axis; each key takes one axis (a second one would override "
+          "the first, and the table would show values that were never run)");
+    }
+    for (const std::string& kv : sets) {
+      std::string k = kv.substr(0, kv.find('='));
+      k.erase(k.find_last_not_of(" \t") + 1);
+      if (k == a.key) {
+        throw std::invalid_argument("--vary " + a.key + " and --set " + kv +
+                                    ": the key is both varied and fixed (the axis would override "
+                                    "--set in every run); give it one or the other");
+      }
+    }
+  }
+  // The grid's size, before anything is allocated for it (overflow-safe).
+  double points = 1;
+  std::string counts;
+  for (const SweepAxis& a : axes) {
+    points *= static_cast<double>(a.count);
+    counts += (counts.empty() ? "" : " x ") + std::to_string(a.count);
+  }
+  if (points > static_cast<double>(kMaxSweepPoints)) {
+    char total[64];
+    std::snprintf(total, sizeof total, "%.0f", points);
+    throw std::invalid_argument(
+        "the grid has " + (axes.size() > 1 ? counts + " = " : std::string()) + total +
+        " points; a sweep takes at most " + std::to_string(kMaxSweepPoints) +
+        " (every point is validated and its configuration held in memory before the first run): "
+        "use fewer points per axis, or split the grid into several sweeps (for example one per "
+        "value of an axis, that value given with --set)");
+  }
+  // Every point of an axis is distinct (an integer key rounds its values: N=10:11:3 would run
+  // 10, 11, 11 and show one run twice).
+  for (const SweepAxis& a : axes) {
+    const std::vector<double> v = a.values();
+    if (std::set<double>(v.begin(), v.end()).size() != v.size()) {
+      std::string list;
+      for (std::size_t j = 0; j < v.size() && j < 12; ++j) {
+        list += (j ? ", " : "") + io::shortest(v[j]);
+      }
+      if (v.size() > 12) list += ", ...";
+      const KeySpec* spec = find_key(a.key);
+      const bool integer = spec && spec->type == KeyType::kInt;
+      std::string why = "its " + std::to_string(a.count) + " points repeat a value (" + list + ")";
+      if (integer && !a.log) {
+        const double lo = std::round(std::min(a.start, a.stop));
+        const double hi = std::round(std::max(a.start, a.stop));
+        why += ": an integer key takes whole values, and at most " + io::shortest(hi - lo + 1) +
+               " distinct ones lie between " + io::shortest(a.start) + " and " +
+               io::shortest(a.stop) + "; use a count <= " + io::shortest(hi - lo + 1);
+      } else if (integer) {
+        why += ": an integer key takes whole values; use a smaller count or a wider range";
+      } else {
+        why += "; use distinct start and stop, or count 1";
+      }
+      throw std::invalid_argument("--vary \"" + axis_text(a) + "\": " + why);
+    }
+  }
+}
+
+std::vector<std::string> metric_columns(const Scenario& s, bool numeric_only) {
+  std::vector<std::string> out;
+  for (const ControllerConfig& c : s.controllers) {
+    for (const std::string& m : kMetricColumns) {
+      if (numeric_only && m == "status") continue;
+      out.push_back(c.name + "." + m);
+    }
+  }
+  return out;
+}
+
+namespace {
+
 std::string value_literal(const SweepAxis& a, double v) {
   if (find_key(a.key)->type == KeyType::kInt) return std::to_string(std::llround(v));
   std::string s = io::shortest(v);
@@ -93,6 +184,11 @@ std::string value_literal(const SweepAxis& a, double v) {
 SweepResult run_sweep(const std::string& file, const std::vector<std::string>& sets,
                       const std::vector<SweepAxis>& axes, int jobs, const std::atomic<bool>* stop,
                       const std::function<void(std::int64_t, std::int64_t)>& progress) {
+  check_axes(axes, sets);
+  if (jobs < 0) {
+    throw std::invalid_argument("jobs = " + std::to_string(jobs) +
+                                ": must be >= 1 threads (0 = all cores)");
+  }
   SweepResult r;
   std::vector<std::vector<double>> grid{{}};
   for (const SweepAxis& a : axes) {
@@ -184,7 +280,8 @@ SweepResult run_sweep(const std::string& file, const std::vector<std::string>& s
       }
     }
   };
-  if (jobs <= 0) jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (jobs == 0) jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  jobs = static_cast<int>(std::min<std::int64_t>(jobs, std::max<std::int64_t>(r.total, 1)));
   std::vector<std::thread> threads;
   for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
   for (auto& t : threads) t.join();

@@ -14,6 +14,7 @@
 namespace smlc::scenario {
 
 struct SweepAxis {
+  std::string text;  ///< as the user wrote it (for messages); "" when built in code
   std::string key;
   double start = 0, stop = 0;
   int count = 1;
@@ -23,6 +24,19 @@ struct SweepAxis {
 
 /// Parses "key=start:stop:count[:log]"; throws std::invalid_argument naming the text and rule.
 [[nodiscard]] SweepAxis parse_axis(const std::string& text);
+
+/// The most grid points a sweep takes (each is validated and held in memory before any run).
+inline constexpr int kMaxSweepPoints = 100'000;
+
+/// The rules of a grid, checked before anything is allocated or run: every key on one axis
+/// only and not also in `sets` (--set), the points of each axis distinct (an integer key
+/// rounds its values), at most kMaxSweepPoints points. Throws std::invalid_argument naming the
+/// axis, the rule and the way around it.
+void check_axes(const std::vector<SweepAxis>& axes, const std::vector<std::string>& sets);
+
+/// The metric columns of the table for the scenario's controllers ("<controller>.<metric>");
+/// with numeric_only, without the status column (what `--metric` can plot).
+[[nodiscard]] std::vector<std::string> metric_columns(const Scenario& s, bool numeric_only);
 
 struct SweepRow {
   std::int64_t index = 0;
@@ -40,7 +54,8 @@ struct SweepResult {
   double wall_s = 0;
 };
 
-/// Runs the grid on `jobs` threads (0 = all cores). `stop` is polled between runs (SIGINT);
+/// Runs the grid on `jobs` threads (0 = all cores; negative: std::invalid_argument; never more
+/// threads than points). check_axes() runs first. `stop` is polled between runs (SIGINT);
 /// `progress(done, total)` is called after each run from the worker threads (serialised).
 /// Every grid point is validated with the scenario's rules first: throws std::invalid_argument
 /// listing the problems of the first point that has any.
