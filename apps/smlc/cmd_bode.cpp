@@ -255,6 +255,16 @@ void add_bode_command(CLI::App& app) {
   cmd->add_option("--run", opts->run, "With --scenario: one of its [[runs]] (by name)");
   cmd->callback([opts, cmd] {
     const BodeOptions& o = *opts;
+    // A folder where a file is to be written: refused before any work (the rename into it
+    // would fail after it, and its error then named no cause).
+    for (const auto& [flag, path] :
+         {std::pair<const char*, const std::string&>{"--out", o.out}, {"--plot", o.plot}}) {
+      std::error_code ec;
+      if (!path.empty() && std::filesystem::is_directory(path, ec)) {
+        throw std::invalid_argument(std::string(flag) + " " + path +
+                                    ": is a folder; give the name of the file to write in it");
+      }
+    }
     if (o.scenario.empty()) {
       for (const char* flag : {"--response", "--controller", "--set", "--run"}) {
         if (cmd->count(flag) > 0) {

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "smlc/control/problem.hpp"
 #include "smlc/version.hpp"
 
 int main(int argc, char** argv) {
@@ -46,20 +47,24 @@ int main(int argc, char** argv) {
       for (const CLI::App* sub : all.get_subcommands([](const CLI::App*) { return true; })) {
         names += (names.empty() ? "" : ", ") + sub->get_name();
       }
-      std::cerr << "smlc: unknown subcommand \"" << argv[1] << "\" (the subcommands are " << names
-                << "); run smlc --help\n";
+      std::cerr << "smlc: unknown subcommand \"" << smlc::escape_control(argv[1])
+                << "\" (the subcommands are " << names << "); run smlc --help\n";
       return 2;
     }
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    // CLI11's own failure message, with what the user typed escaped.
+    std::cerr << smlc::escape_control(e.what(), true)
+              << "\nRun with --help for more information.\n";
+    return 2;
   } catch (const smlc::cli::CliExit& e) {
-    if (e.what()[0] != '\0') std::cerr << e.what() << "\n";
+    // Messages quote what the user typed: control characters are escaped (problem.hpp).
+    if (e.what()[0] != '\0') std::cerr << smlc::escape_control(e.what(), true) << "\n";
     return e.code;
   } catch (const std::invalid_argument& e) {
-    std::cerr << "smlc: error: " << e.what() << "\n";
+    std::cerr << "smlc: error: " << smlc::escape_control(e.what(), true) << "\n";
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "smlc: failure: " << e.what() << "\n";
+    std::cerr << "smlc: failure: " << smlc::escape_control(e.what(), true) << "\n";
     return 1;
   }
   return 0;

@@ -18,9 +18,34 @@ std::string format_value(double v) {
   return buf;
 }
 
+std::string escape_control(std::string_view text, bool keep_newlines) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 0x20 && u != 0x7f) {
+      out += c;
+    } else if (keep_newlines && (c == '\n' || c == '\t')) {
+      out += c;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else {
+      static constexpr char kHex[] = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 0xf];
+    }
+  }
+  return out;
+}
+
 std::string Problem::to_string() const {
   std::string out = severity == Severity::kWarning ? "warning: " : "";
-  out += key + " = " + value + ": " + message;
+  out += escape_control(key) + " = " + escape_control(value) + ": " + escape_control(message);
   return out;
 }
 
@@ -118,11 +143,17 @@ std::vector<Problem> find_problems(const SmlcConfig& c, double sample_time_s,
   col.non_negative("KL", c.KL, "A/um", "K_L of Eq. (13), the learning gain");
   const bool period_ok =
       col.positive("period_s", c.period_s, "s", "T, the learning period of Eq. (14)");
-  const bool n_ok = c.N >= 2;
-  if (!n_ok) {
+  const bool n_ok = c.N >= 2 && c.N <= kMaxShapeFunctions;
+  if (c.N < 2) {
     col.add("N", std::to_string(c.N),
             "must be >= 2: the number of independent shape functions on the periodic axis "
             "(Eq. 14)");
+  } else if (c.N > kMaxShapeFunctions) {
+    col.add("N", std::to_string(c.N),
+            "must be <= " + std::to_string(kMaxShapeFunctions) +
+                " shape functions (the limit of a controller's setup memory: its coefficients "
+                "and z table grow with N; a basis whose support d = 2T/N spans two samples has "
+                "N = T/dt)");
   }
   std::vector<Problem> dt_problems;
   const bool dt_ok = check_sample_time(dt_problems, sample_time_s);
@@ -165,6 +196,11 @@ std::vector<Problem> find_problems(const SmlcConfig& c, double sample_time_s,
   if (c.lead_samples < 0) {
     col.add("lead_samples", std::to_string(c.lead_samples),
             "must be >= 0 samples (the phase lead of the update; 0 = the paper's law)");
+  } else if (period_ok && dt_ok && !(c.lead_samples < c.period_s / sample_time_s)) {
+    col.add("lead_samples", std::to_string(c.lead_samples),
+            "must be < T/dt = " + format_value(c.period_s / sample_time_s) +
+                " samples (a lead of a whole period is the same phase again; the useful lead is "
+                "about the loop delay)");
   }
   col.non_negative("boundary_layer", c.boundary_layer, "um/s",
                    "phi of sat(s/phi); 0 = sgn(s), the paper's law");

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -15,6 +16,7 @@
 #include "smlc/io/files.hpp"
 #include "smlc/plant/builtin.hpp"
 #include "smlc/scenario/keys.hpp"
+#include "smlc/scenario/limits.hpp"
 #include "smlc/scenario/scenario.hpp"
 #include "smlc/sim/simulation.hpp"
 
@@ -24,13 +26,14 @@ using json = nlohmann::json;
 namespace fs = std::filesystem;
 
 std::string ScenarioProblem::to_string() const {
-  std::string out = file;
+  // Every part escaped (escape_control): file names, run names and values come from the user.
+  std::string out = escape_control(file);
   if (line > 0) out += ":" + std::to_string(line) + ":" + std::to_string(column);
   if (!out.empty()) out += ": ";
-  if (!run.empty()) out += "run " + run + ": ";
+  if (!run.empty()) out += "run " + escape_control(run) + ": ";
   if (problem.key.empty()) {
     return out + (problem.severity == Problem::Severity::kWarning ? "warning: " : "") +
-           problem.message;
+           escape_control(problem.message);
   }
   return out + problem.to_string();
 }
@@ -73,7 +76,12 @@ std::vector<double> Scenario::harmonic_frequencies_hz() const {
 namespace detail {
 
 std::string value_text(const json& v) {
-  if (v.is_number_float()) return format_value(v.get<double>());
+  if (v.is_number_float()) {
+    // A float that prints like an integer keeps its point: N = 25.0 is not N = 25.
+    std::string t = format_value(v.get<double>());
+    if (t.find_first_of(".eni") == std::string::npos) t += ".0";
+    return t;
+  }
   if (v.is_number_integer()) return std::to_string(v.get<std::int64_t>());
   if (v.is_number_unsigned()) return std::to_string(v.get<std::uint64_t>());
   if (v.is_array()) {
@@ -89,8 +97,49 @@ namespace {
 
 // --- raw trees: nested JSON objects, with the position of every leaf
 
-json from_toml(const toml::node& n, const std::string& path, Positions& pos) {
+// Thrown by from_toml past kMaxNesting (the pre-scan refuses such text first; this bounds the
+// recursion whatever the parser accepted).
+struct TooDeep {
+  int line, column;
+};
+
+// The source text of scalar values (numbers, booleans) as written, for messages.
+struct RawCapture {
+  const std::string& text;
+  std::vector<std::size_t> line_starts;  // byte offset of each line (1-based lines)
+  Raw& raw;
+  RawCapture(const std::string& t, Raw& r) : text(t), raw(r) {
+    line_starts = {0, 0};
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      if (t[i] == '\n') line_starts.push_back(i + 1);
+    }
+  }
+  void take(const std::string& path, const toml::node& v) const {
+    if (!(v.is_integer() || v.is_floating_point() || v.is_boolean())) return;
+    const auto& src = v.source();
+    if (src.begin.line == 0 || src.begin.line != src.end.line ||
+        src.begin.line >= line_starts.size() || src.end.column <= src.begin.column) {
+      return;
+    }
+    const std::size_t from = line_starts[src.begin.line] + src.begin.column - 1;
+    const std::size_t len = src.end.column - src.begin.column;
+    if (from + len > text.size() || len > 64) return;
+    const std::string slice = text.substr(from, len);
+    // Columns count characters: a multi-byte character earlier on the line would shift the
+    // slice; only a slice that looks like a number or boolean is taken.
+    if (slice.find_first_not_of("0123456789abcdefABCDEFxXoOinfatrulsE_+-.") != std::string::npos) {
+      return;
+    }
+    raw[path] = slice;
+  }
+};
+
+json from_toml(const toml::node& n, const std::string& path, Positions& pos, int depth = 0,
+               const RawCapture* cap = nullptr) {
   const auto& src = n.source();
+  if (depth > kMaxNesting) {
+    throw TooDeep{static_cast<int>(src.begin.line), static_cast<int>(src.begin.column)};
+  }
   if (src.begin.line > 0) {
     pos[path] = {static_cast<int>(src.begin.line), static_cast<int>(src.begin.column)};
   }
@@ -103,7 +152,8 @@ json from_toml(const toml::node& n, const std::string& path, Positions& pos) {
       if (ks.begin.line > 0) {
         pos[sub] = {static_cast<int>(ks.begin.line), static_cast<int>(ks.begin.column)};
       }
-      o[key] = from_toml(v, sub, pos);
+      if (cap) cap->take(sub, v);
+      o[key] = from_toml(v, sub, pos, depth + 1, cap);
       if (ks.begin.line > 0) {
         pos[sub] = {static_cast<int>(ks.begin.line), static_cast<int>(ks.begin.column)};
       }
@@ -115,11 +165,12 @@ json from_toml(const toml::node& n, const std::string& path, Positions& pos) {
     for (std::size_t i = 0; i < a->size(); ++i) {
       // Tables in an array ([[events]], [[runs]]) keep positions as path[1], path[2], ...
       if (a->get(i)->is_table()) {
-        arr.push_back(from_toml(*a->get(i), path + "[" + std::to_string(i + 1) + "]", pos));
+        arr.push_back(
+            from_toml(*a->get(i), path + "[" + std::to_string(i + 1) + "]", pos, depth + 1, cap));
         continue;
       }
       Positions ignore;
-      arr.push_back(from_toml(*a->get(i), path, ignore));
+      arr.push_back(from_toml(*a->get(i), path, ignore, depth + 1));
     }
     return arr;
   }
@@ -133,7 +184,13 @@ json from_toml(const toml::node& n, const std::string& path, Positions& pos) {
 }  // namespace
 
 bool parse_text(const std::string& text, const std::string& label, bool is_json, json& out,
-                Positions& pos, std::vector<ScenarioProblem>& problems) {
+                Positions& pos, std::vector<ScenarioProblem>& problems, Raw* raw) {
+  // Sizes first: nothing is parsed or allocated for a text beyond the limits.
+  if (const auto limit = check_text_limits(text, is_json)) {
+    problems.push_back(
+        {{"", "", "not read: " + limit->message}, label, limit->line, limit->column});
+    return false;
+  }
   if (is_json) {
     try {
       out = json::parse(text);
@@ -155,7 +212,9 @@ bool parse_text(const std::string& text, const std::string& label, bool is_json,
   }
   try {
     toml::table t = toml::parse(text, label);
-    out = from_toml(t, "", pos);
+    Raw ignore;
+    const RawCapture cap(text, raw ? *raw : ignore);
+    out = from_toml(t, "", pos, 0, raw ? &cap : nullptr);
     return true;
   } catch (const toml::parse_error& e) {
     problems.push_back(
@@ -164,16 +223,28 @@ bool parse_text(const std::string& text, const std::string& label, bool is_json,
          static_cast<int>(e.source().begin.line),
          static_cast<int>(e.source().begin.column)});
     return false;
+  } catch (const TooDeep& e) {
+    problems.push_back({{"", "",
+                         "not read: nested more than " + std::to_string(kMaxNesting) +
+                             " levels deep; the limit is " + std::to_string(kMaxNesting)},
+                        label,
+                        e.line,
+                        e.column});
+    return false;
   }
 }
 
 json parse_override_value(const std::string& text) {
+  // apply_override refuses text beyond the limits or with a control character (a newline would
+  // let "7\nseed=9" add a second key); this only parses one value.
+  if (check_text_limits("v = " + text, false)) return json(text);
   try {
     toml::table t = toml::parse("v = " + text);
     Positions ignore;
     const json j = from_toml(t, "", ignore);
-    if (j.contains("v")) return j["v"];
+    if (j.size() == 1 && j.contains("v")) return j["v"];
   } catch (const toml::parse_error&) {
+  } catch (const TooDeep&) {
   }
   return json(text);  // a bare word: a string (--set plant.type=ss)
 }
@@ -247,6 +318,19 @@ class Loader {
   std::vector<ScenarioProblem> problems;
   json tree = json::object();
   Positions pos;
+  detail::Raw raw;  // scalar values as the user wrote them (file or --set)
+
+  /// The value of a given key as the user wrote it (else as value_text prints it).
+  [[nodiscard]] std::string shown(const std::string& key) const {
+    if (auto it = raw.find(key); it != raw.end()) return it->second;
+    const json* v = find(key);
+    return v ? value_text(*v) : "";
+  }
+  /// The same for a value find() does not reach (an entry of [[events]] or [[runs]]).
+  [[nodiscard]] std::string shown(const std::string& key, const json& v) const {
+    if (auto it = raw.find(key); it != raw.end()) return it->second;
+    return value_text(v);
+  }
 
   void add(const std::string& key, const std::string& value, const std::string& message,
            Problem::Severity sev = Problem::Severity::kError) {
@@ -292,6 +376,31 @@ class Loader {
     key.erase(key.find_last_not_of(" \t") + 1);
     std::string text = kv.substr(eq + 1);
     text.erase(0, text.find_first_not_of(" \t"));
+    // One --set is one key = value on one line: a newline (or another control character) in
+    // it would be a second key (--set $'seed=7\nseed=9') or reach the terminal raw.
+    const auto control = std::find_if(kv.begin(), kv.end(), [](char c) {
+      const auto u = static_cast<unsigned char>(c);
+      return (u < 0x20 && c != '\t') || u == 0x7f;
+    });
+    std::string why;
+    if (control != kv.end()) {
+      why = "--set: holds a control character (" + escape_control(std::string(1, *control)) +
+            "); one --set takes one key=value on one line";
+    } else if (const auto k = check_key_path_limits(key)) {
+      why = "--set: " + *k;
+    } else if (const auto v = check_text_limits("v = " + text, false)) {
+      why = "--set: the value is not read: " + v->message;
+    }
+    if (!why.empty()) {
+      problems.push_back(
+          {{escape_control(key.substr(0, 80)) + (key.size() > 80 ? "..." : ""),
+            escape_control(text.substr(0, 80)) + (text.size() > 80 ? "..." : ""), why},
+           origin.file,
+           origin.line,
+           origin.column,
+           run_});
+      return;
+    }
     json* node = &tree;
     std::string path;
     std::size_t start = 0;
@@ -310,6 +419,7 @@ class Loader {
       if (dot == std::string::npos) {
         (*node)[part] = detail::parse_override_value(text);
         overridden_[key] = origin;
+        raw[key] = text;
         return;
       }
       json& next = (*node)[part];
@@ -365,17 +475,17 @@ class Loader {
       if (!spec) {
         if (starts_with(full, "controllers.") && !starts_with(full, "controllers.smlc") &&
             find_key("controllers.smlc." + k)) {
-          add(full, value_text(v),
+          add(full, shown(full, v),
               "applies to learning controllers only (names starting with smlc); a baseline "
               "(pd*) takes K, Lambda, Gamma, u_limit_a");
           bad_.insert(full);
         } else {
-          unknown(full, value_text(v), "unknown key");
+          unknown(full, shown(full, v), "unknown key");
         }
         continue;
       }
       if (!type_ok(spec->type, v)) {
-        add(full, value_text(v),
+        add(full, shown(full, v),
             "must be " + article(to_string(spec->type)) +
                 (spec->unit == "-" ? "" : " (" + std::string(spec->unit) + ")") + " (" +
                 short_doc(*spec) + ")");
@@ -489,7 +599,7 @@ class Loader {
       }
     }
     if (!ok) {
-      add(key, value_text(v),
+      add(key, v.is_array() ? value_text(v) : shown(key, v),
           range_rule(spec) + (v.is_array() ? " (every entry; " : " (") + short_doc(spec) + ")");
       bad_.insert(key);
     }
@@ -512,11 +622,11 @@ class Loader {
         const std::string full = pre + "." + k;
         const KeySpec* spec = find_key(full);
         if (!spec) {
-          unknown(full, value_text(x), "unknown key");
+          unknown(full, shown(full, x), "unknown key");
           continue;
         }
         if (!type_ok(spec->type, x)) {
-          add(full, value_text(x),
+          add(full, shown(full, x),
               "must be " + article(to_string(spec->type)) +
                   (spec->unit == "-" ? "" : " (" + std::string(spec->unit) + ")") + " (" +
                   short_doc(*spec) + ")");
@@ -607,7 +717,7 @@ PlantConfig build_plant(Loader& L) {
     const bool applies =
         spec.applies_to == p.type || (key == "plant.dt_s" && (p.type == "ss" || p.type == "tf"));
     if (!applies) {
-      L.add(key, value_text(*L.find(key)),
+      L.add(key, L.shown(key),
             "applies only to plant.type = " + std::string(spec.applies_to) + " (plant.type is \"" +
                 p.type + "\")");
       L.mark_bad(key);
@@ -699,10 +809,11 @@ ControllerConfig build_controller(Loader& L, const std::string& name, const Scen
   k.Gamma = L.num(pre + "Gamma", 0.0);
   k.Q = L.num(pre + "Q", 0.0);
   k.KL = L.num(pre + "KL", 0.0);
-  k.N = static_cast<int>(std::clamp<std::int64_t>(L.integer(pre + "N", 2), 0, 1 << 30));
+  k.N = static_cast<int>(
+      std::clamp<std::int64_t>(L.integer(pre + "N", 2), 0, std::int64_t{kMaxShapeFunctions} + 1));
   k.period_s = L.num(pre + "period_s", s.period_s());
   if (L.given(pre + "sp_s") && L.given(pre + "sp_over_h")) {
-    L.add(pre + "sp_over_h", value_text(*L.find(pre + "sp_over_h")),
+    L.add(pre + "sp_over_h", L.shown(pre + "sp_over_h"),
           "give either sp_s (s) or sp_over_h (knot spacings h = T/N), not both");
   }
   if (L.usable(pre + "sp_over_h")) {
@@ -714,7 +825,9 @@ ControllerConfig build_controller(Loader& L, const std::string& name, const Scen
   k.kernel_normalization = L.str(pre + "kernel_normalization", "unit_area") == "peak_one"
                                ? KernelNormalization::kPeakOne
                                : KernelNormalization::kUnitArea;
-  k.lead_samples = static_cast<int>(L.integer(pre + "lead_samples", 0));
+  // Clamped into int for the rules of find_problems, which report the value as written.
+  k.lead_samples = static_cast<int>(std::clamp<std::int64_t>(L.integer(pre + "lead_samples", 0), -1,
+                                                             std::numeric_limits<int>::max()));
   k.boundary_layer = L.num(pre + "boundary_layer", 0.0);
   k.leakage_per_s = L.num(pre + "leakage_per_s", 0.0);
   k.u_limit_a = limit;
@@ -756,6 +869,66 @@ void check_disturbance(Loader& L, const Scenario& s) {
   }
 }
 
+// Sizes of the run, checked before anything is allocated for it: samples, periods (each keeps
+// its metrics), recorded values, harmonics. Returns false when one is beyond its limit.
+bool check_run_size(Loader& L, const Scenario& s) {
+  bool ok = true;
+  const std::string dkey = L.usable("duration_s") ? "duration_s" : "duration_periods";
+  const std::string dval = L.given(dkey) ? L.shown(dkey) : "20 (the default)";
+  const double ticks = std::ceil(s.duration_s * s.sample_rate_hz - 1e-9);
+  const double periods = s.duration_s * s.disturbance.f0_hz;
+  const double steps = ticks * std::max(s.plant.substeps, 1);
+  if (!(steps <= static_cast<double>(kMaxTicks))) {
+    L.add(dkey, dval,
+          "is " + format_value(ticks) + " samples at " + format_value(s.sample_rate_hz) + " Hz" +
+              (s.plant.substeps > 1 ? " x " + std::to_string(s.plant.substeps) + " plant substeps"
+                                    : std::string()) +
+              "; a run takes at most " + std::to_string(kMaxTicks) +
+              " samples (about 8 minutes per controller at the simulator's 20 M samples/s): "
+              "shorten the run or lower sample_rate_hz");
+    return false;
+  }
+  if (!(periods <= static_cast<double>(kMaxPeriods))) {
+    L.add(dkey, dval,
+          "is " + format_value(periods) + " periods of 1/f0; a run takes at most " +
+              std::to_string(kMaxPeriods) +
+              " periods (each keeps its per-period metrics, listed in summary.json): shorten "
+              "the run");
+    ok = false;
+  }
+  // What the run records: the time column and each signal of each controller, every
+  // record.decimation-th sample (the metrics use every sample without recording it).
+  const std::int64_t decimation = std::max<std::int64_t>(s.record.decimation, 1);
+  const double recorded = std::ceil(ticks / static_cast<double>(decimation));
+  const double columns = 1.0 + static_cast<double>(s.controllers.size()) *
+                                   static_cast<double>(s.record.signals.size());
+  if (recorded * columns > static_cast<double>(kMaxRecordedValues)) {
+    const double need = std::ceil(ticks * columns / static_cast<double>(kMaxRecordedValues));
+    L.add("record.decimation", L.given("record.decimation") ? L.shown("record.decimation") : "1",
+          "the run records " + format_value(recorded) + " samples x " + format_value(columns) +
+              " columns (t and " + std::to_string(s.record.signals.size()) + " signals of " +
+              std::to_string(s.controllers.size()) +
+              " controllers) = " + format_value(recorded * columns) + " values; the limit is " +
+              std::to_string(kMaxRecordedValues) + " values (" +
+              std::to_string(kMaxRecordedValues * 8 >> 20) +
+              " MiB in memory, several times that as CSV): set record.decimation >= " +
+              format_value(need) +
+              ", record fewer signals (record.signals; the metrics use every sample anyway) or "
+              "shorten the run");
+    ok = false;
+  }
+  const std::size_t harmonics = s.disturbance.harmonic_orders.size();
+  if (harmonics > static_cast<std::size_t>(kMaxHarmonics)) {
+    L.add("disturbance.harmonic_orders", "[" + std::to_string(harmonics) + " entries]",
+          "at most " + std::to_string(kMaxHarmonics) +
+              " harmonics (each costs a sine per sample and a projection in every controller's "
+              "metrics); a richer periodic reference can be given as samples of one period in "
+              "rro_um");
+    ok = false;
+  }
+  return ok;
+}
+
 // [[events]]: each with a kind, a time (s or periods, not both) and its kind's parameter.
 void build_events(Loader& L, Scenario& s) {
   const json* ev = L.find("events");
@@ -789,7 +962,7 @@ void build_events(Loader& L, Scenario& s) {
               "disturbance_phase_jump", "disturbance_frequency", "controller_period"}) {
           if (event_value_key(kind) == k) owner = kind;
         }
-        L.add(pre + "." + k, value_text(t[k]),
+        L.add(pre + "." + k, L.shown(pre + "." + k, t[k]),
               "applies to kind = \"" + owner + "\" only (this event's kind is \"" + e.kind +
                   "\"; it takes " + vkey + ")");
       }
@@ -816,7 +989,7 @@ void build_events(Loader& L, Scenario& s) {
     // When: seconds or periods of 1/f0, inside the run.
     const bool has_s = t.contains("time_s"), has_p = t.contains("time_periods");
     if (has_s && has_p) {
-      L.add(pre + ".time_periods", value_text(t["time_periods"]),
+      L.add(pre + ".time_periods", L.shown(pre + ".time_periods", t["time_periods"]),
             "give either time_s (s) or time_periods (periods of 1/f0), not both");
     } else if (!has_s && !has_p) {
       L.add(pre + ".time_s", "(missing)",
@@ -824,9 +997,11 @@ void build_events(Loader& L, Scenario& s) {
     } else if (has_s && ok("time_s")) {
       e.time_s = t["time_s"].get<double>();
       const double x = *e.time_s * fs;
-      // A time on a tick to 1e-9 of a sample is that tick (0.3 s at 100 kHz: tick 30000).
-      e.tick = static_cast<std::int64_t>(std::abs(x - std::round(x)) < 1e-9 ? std::round(x)
-                                                                            : std::ceil(x));
+      // A time on a tick to 1e-9 of a sample is that tick (0.3 s at 100 kHz: tick 30000); a
+      // tick beyond any int64 is not converted (the cast would be undefined).
+      const double tick = std::abs(x - std::round(x)) < 1e-9 ? std::round(x) : std::ceil(x);
+      e.tick =
+          tick < 9e18 ? static_cast<std::int64_t>(tick) : std::numeric_limits<std::int64_t>::max();
       if (!(e.tick < ticks)) {
         L.add(pre + ".time_s", format_value(*e.time_s),
               "must be < the duration " + format_value(s.duration_s) +
@@ -837,9 +1012,11 @@ void build_events(Loader& L, Scenario& s) {
       e.time_periods = t["time_periods"].get<double>();
       const double p = *e.time_periods;
       // Whole periods start where the metrics' periods do: tick ceil(j fs T), exactly.
-      e.tick = p == std::floor(p) && p < 1e12
+      const double tick = std::ceil(p * fs * s.period_s() - 1e-9);
+      e.tick = !(tick < 9e18) ? std::numeric_limits<std::int64_t>::max()
+               : p == std::floor(p) && p < 1e12
                    ? sim::period_start_tick(fs, s.period_s(), static_cast<std::int64_t>(p))
-                   : static_cast<std::int64_t>(std::ceil(p * fs * s.period_s() - 1e-9));
+                   : static_cast<std::int64_t>(tick);
       if (!(e.tick < ticks)) {
         L.add(pre + ".time_periods", format_value(p),
               "must be < the duration " + format_value(s.duration_s * s.disturbance.f0_hz) +
@@ -848,6 +1025,15 @@ void build_events(Loader& L, Scenario& s) {
       }
     }
     // Cross-key rules of the kinds.
+    if (e.kind == "sensor_dropout" && value_ok && e.tick < ticks && e.samples > ticks - e.tick) {
+      // Never silently nothing: a dropout past the end of the run lasts to its end.
+      L.add(pre + ".samples", L.shown(pre + ".samples", t["samples"]),
+            "runs past the end of the run (" + std::to_string(ticks - e.tick) +
+                " samples are left after the event's tick " + std::to_string(e.tick) +
+                "): the measurement is missing to the end of the run",
+            Sev::kWarning);
+      e.samples = ticks - e.tick;
+    }
     if (e.kind == "controller_period") {
       if (std::none_of(s.controllers.begin(), s.controllers.end(),
                        [](const ControllerConfig& c) { return c.learning; })) {
@@ -983,6 +1169,49 @@ StateSpace controller_rate_plant(const Scenario& s) {
   return discrete_plant(at_fs);
 }
 
+constexpr int kMaxPlantStates = 16;  // the simulator's sim::LtiPlant<16>
+
+// The discretised plant's state count from the configuration alone: an exact delay of 0.5 s
+// at 100 kHz would be a 50 000-state system (20 GB of matrices) before the state limit was
+// checked on it.
+bool check_plant_size(Loader& L, const Scenario& s) {
+  const PlantConfig& p = s.plant;
+  const double fs = s.sample_rate_hz * p.substeps;
+  std::string order_key = "plant";
+  double order = 6;  // the VCM of Eq. (22): 1/s^2 and two second-order modes
+  if (p.type != "vcm") {
+    order_key = p.a.size() > 0 ? "plant.A" : "plant.den";
+    order = p.a.size() > 0 ? static_cast<double>(p.a.rows())
+                           : std::max(0.0, static_cast<double>(p.den.size()) - 1);
+  }
+  if (order > kMaxPlantStates) {
+    L.add(order_key, format_value(order) + " states",
+          "the plant must have at most " + std::to_string(kMaxPlantStates) +
+              " states (delay included) for the simulator");
+    return false;
+  }
+  if (p.delay_s == 0 || p.delay_model == DelayModel::kNone) return true;
+  const bool discrete = p.type != "vcm" && p.dt_s > 0;
+  const double samples = p.delay_s * fs;
+  const double delay_states = discrete                              ? std::round(samples)
+                              : p.delay_model == DelayModel::kExact ? std::ceil(samples - 1e-9)
+                                                                    : p.pade_order;
+  if (order + delay_states > kMaxPlantStates) {
+    const std::string how = discrete ? "a discrete plant delays by whole samples, one state each"
+                                     : "delay_model = \"exact\" stores floor(T_d/dt) + 1 input "
+                                       "samples, one state each";
+    L.add("plant.delay_s",
+          L.given("plant.delay_s") ? L.shown("plant.delay_s") : format_value(p.delay_s),
+          "at " + format_value(fs) + " Hz the delay takes " + format_value(delay_states) +
+              " states (" + how + ") on top of the plant's " + format_value(order) +
+              "; the simulator's plant takes at most " + std::to_string(kMaxPlantStates) +
+              ": use delay_model = \"pade\" (pade_order states), a shorter delay or a lower "
+              "sample rate");
+    return false;
+  }
+  return true;
+}
+
 std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::string& stem) {
   Scenario s;
   s.source_file = L.label();
@@ -1012,7 +1241,7 @@ std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::
   s.record.decimation = L.integer("record.decimation", 1);
   // Duration: seconds or periods, not both.
   if (L.given("duration_s") && L.given("duration_periods")) {
-    L.add("duration_periods", value_text(*L.find("duration_periods")),
+    L.add("duration_periods", L.shown("duration_periods"),
           "give either duration_s (s) or duration_periods (periods of 1/f0), not both");
   }
   if (L.usable("duration_s")) {
@@ -1056,19 +1285,26 @@ std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::
     for (Problem& p : found) {
       if (L.is_bad(p.key)) continue;           // already reported (missing or wrong type)
       if (p.key == "sample_time_s") continue;  // sample_rate_hz has its own message
-      L.add(p.key, p.value, p.message, p.severity);
+      // The value as the user wrote it (not as the configuration holds it: N = -3 is held as
+      // 0, N = 1099511627776 as its clamp); a derived value (sp_s from sp_over_h) as computed.
+      const json* given = L.find(p.key);
+      const bool scalar = given && !given->is_object() && !given->is_array();
+      L.add(p.key, scalar ? L.shown(p.key) : p.value, p.message, p.severity);
     }
   }
+  if (!check_run_size(L, s)) return std::nullopt;
   build_events(L, s);
   build_runs(L, s);
   if (std::any_of(L.problems.begin(), L.problems.end(),
                   [](const ScenarioProblem& p) { return p.is_error(); })) {
     return std::nullopt;
   }
-  // The plant and each closed loop.
+  // The plant's size from its configuration, before it is built; then the plant and each
+  // closed loop (a failure of a loop's analysis is the controller's, not the plant's).
+  if (!check_plant_size(L, s)) return std::nullopt;
   try {
     const StateSpace pd = discrete_plant(s);
-    if (pd.nstates() > 16) {
+    if (pd.nstates() > kMaxPlantStates) {
       L.add("plant", std::to_string(pd.nstates()) + " states",
             "the discretised plant (delay included) must have at most 16 states for the "
             "simulator");
@@ -1081,18 +1317,30 @@ std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::
       for (const ControllerConfig& c : s.controllers) {
         const PidConfig lin = c.learning ? PidConfig{c.smlc.K, c.smlc.Lambda, c.smlc.Gamma, 0.0}
                                          : PidConfig{c.pid.K, c.pid.Lambda, c.pid.Gamma, 0.0};
-        if (!analysis::closed_loop_stable(pfs, lin, s.sensor.delay_samples)) {
-          const auto m = analysis::loop_margins(pfs, lin, s.sensor.delay_samples);
-          L.add("controllers." + c.name,
-                "K = " + format_value(lin.K) + ", Lambda = " + format_value(lin.Lambda) +
-                    ", Gamma = " + format_value(lin.Gamma),
-                "the closed loop of this controller's feedback part on the plant is unstable (" +
-                    analysis::describe_margins(m) + "); lower K or Lambda");
+        const std::string pre = "controllers." + c.name + ".";
+        const auto gain = [&](const char* leaf, double v) {
+          return std::string(leaf) + " = " +
+                 (L.given(pre + leaf) ? L.shown(pre + leaf) : format_value(v));
+        };
+        const std::string gains =
+            gain("K", lin.K) + ", " + gain("Lambda", lin.Lambda) + ", " + gain("Gamma", lin.Gamma);
+        try {
+          if (!analysis::closed_loop_stable(pfs, lin, s.sensor.delay_samples)) {
+            const auto m = analysis::loop_margins(pfs, lin, s.sensor.delay_samples);
+            L.add("controllers." + c.name, gains,
+                  "the closed loop of this controller's feedback part on the plant is unstable (" +
+                      analysis::describe_margins(m) + "); lower K or Lambda");
+          }
+        } catch (const std::exception& e) {
+          L.add("controllers." + c.name, gains,
+                std::string("the closed loop of this controller's feedback part on the plant "
+                            "cannot be analysed (") +
+                    e.what() + "): gains this large overflow the arithmetic; lower K or Lambda");
         }
       }
     }
   } catch (const std::invalid_argument& e) {
-    L.add("plant", "", std::string("cannot be built: ") + e.what());
+    L.add("plant", "\"" + s.plant.type + "\"", std::string("cannot be built: ") + e.what());
   }
   if (std::any_of(L.problems.begin(), L.problems.end(),
                   [](const ScenarioProblem& p) { return p.is_error(); })) {
@@ -1107,7 +1355,7 @@ LoadResult load_scenario_text(const std::string& text, const std::string& file_l
                               const fs::path& base_dir, const LoadOptions& options, bool is_json) {
   LoadResult r;
   Loader L(file_label, base_dir);
-  if (!detail::parse_text(text, file_label, is_json, L.tree, L.pos, L.problems)) {
+  if (!detail::parse_text(text, file_label, is_json, L.tree, L.pos, L.problems, &L.raw)) {
     r.problems = L.problems;
     return r;
   }

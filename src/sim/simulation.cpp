@@ -179,7 +179,9 @@ void run_pass(const SimulationSpec& spec, std::vector<LoopRun>& runs,
           gin.set_frequency(ev.index, ev.value);
           break;
         case EventAction::kMeasurementDropout:
-          dropout_until = std::max(dropout_until, ev.tick + ev.count);
+          // To the end of the run at most (tick + count would overflow for a huge count).
+          dropout_until = std::max(
+              dropout_until, ev.count >= spec.ticks - ev.tick ? spec.ticks : ev.tick + ev.count);
           break;
         case EventAction::kMeasurementOutlier:
           outlier += ev.value;

@@ -64,14 +64,14 @@ TEST(Scenario, UnknownKeySuggestsTheClosestWithLineAndColumn) {
   EXPECT_EQ(problems(kBase, {"plant.f1=5000"}),
             "--set: plant.f1 = 5000: unknown key (did you mean plant.f1_hz?)\n");
   EXPECT_EQ(problems("sample_rate = 1000.0\n" + kBase.substr(kBase.find("duration"))),
-            "t.toml:1:1: sample_rate = 1000: unknown key (did you mean sample_rate_hz?)\n");
+            "t.toml:1:1: sample_rate = 1000.0: unknown key (did you mean sample_rate_hz?)\n");
   EXPECT_EQ(problems(kBase + "[plantt]\ntype = \"vcm\"\n"),
             "t.toml:13:2: plantt = {...}: unknown table (did you mean plant?)\n");
 }
 
 TEST(Scenario, LearningKeysOnABaselineAreNamed) {
   EXPECT_EQ(problems(kBase, {"controllers.pd.KL=0.1"}),
-            "--set: controllers.pd.KL = 0.10000000000000001: applies to learning controllers "
+            "--set: controllers.pd.KL = 0.1: applies to learning controllers "
             "only (names starting with smlc); a baseline (pd*) takes K, Lambda, Gamma, "
             "u_limit_a\n");
   EXPECT_EQ(problems(kBase + "[controllers.lqr]\nK = 1.0\n"),
@@ -84,7 +84,7 @@ TEST(Scenario, WrongTypesAreErrors) {
             "--set: controllers.smlc.N = 25.5: must be an integer (independent shape functions "
             "on the period (Eq. 14)\n");
   EXPECT_EQ(problems(kBase, {"sample_rate_hz=fast"}),
-            "--set: sample_rate_hz = \"fast\": must be a number (Hz) (controller sample rate "
+            "--set: sample_rate_hz = fast: must be a number (Hz) (controller sample rate "
             "fs)\n");
   EXPECT_EQ(problems(kBase, {"allow_undersampled_basis=1"}),
             "--set: allow_undersampled_basis = 1: must be a boolean (run a basis whose support "
@@ -93,7 +93,7 @@ TEST(Scenario, WrongTypesAreErrors) {
 
 TEST(Scenario, OutOfRangeAndNaNPrintTheValueAndTheRuleWithItsUnit) {
   EXPECT_EQ(problems(kBase, {"sample_rate_hz=-1.0"}),
-            "--set: sample_rate_hz = -1: must be > 0 Hz (controller sample rate fs)\n");
+            "--set: sample_rate_hz = -1.0: must be > 0 Hz (controller sample rate fs)\n");
   EXPECT_EQ(problems(kBase, {"disturbance.f0_hz=nan"}),
             "--set: disturbance.f0_hz = nan: must be > 0 Hz (fundamental of the input "
             "disturbance (Eq. 23's omega))\n");
@@ -177,8 +177,8 @@ TEST(Scenario, DurationShorterThanOnePeriod) {
 
 TEST(Scenario, UnstableClosedLoopWithItsMargins) {
   const std::string text = problems(kBase, {"controllers.pd.K=3e-3"}, true);
-  EXPECT_EQ(text.rfind("t.toml:4:14: controllers.pd = K = 0.0030000000000000001, Lambda = "
-                       "1466.0799999999999, "
+  // The gains as written (K from --set, Lambda from the file).
+  EXPECT_EQ(text.rfind("t.toml:4:14: controllers.pd = K = 3e-3, Lambda = 1466.08, "
                        "Gamma = 0: the closed loop of this controller's feedback part on the "
                        "plant is unstable (gain margin ",
                        0),
@@ -206,9 +206,10 @@ TEST(Scenario, InlinePlantsAndKeysOfAnotherPlantType) {
       load(kBase, {"plant.type=tf", "plant.num=[1.3e8]", "plant.den=[1.0, 0.0, 0.0]"}, true);
   ASSERT_TRUE(r.ok()) << r.problems_text();
   EXPECT_EQ(sc::discrete_plant(*r.scenario).nstates(), 2);
-  EXPECT_EQ(problems(kBase, {"plant.type=ss", "plant.f1_hz=5000.0", "plant.A=[[0.0]]",
-                             "plant.B=[[1.0]]", "plant.C=[[1.0]]"}),
-            "--set: plant.f1_hz = 5000: applies only to plant.type = vcm (plant.type is \"ss\")\n");
+  EXPECT_EQ(
+      problems(kBase, {"plant.type=ss", "plant.f1_hz=5000.0", "plant.A=[[0.0]]", "plant.B=[[1.0]]",
+                       "plant.C=[[1.0]]"}),
+      "--set: plant.f1_hz = 5000.0: applies only to plant.type = vcm (plant.type is \"ss\")\n");
   EXPECT_EQ(problems(kBase, {"plant.type=ss"}),
             "t.toml: plant.A = (missing): required with plant.type = \"ss\" (a matrix)\n"
             "t.toml: plant.B = (missing): required with plant.type = \"ss\" (a matrix)\n"

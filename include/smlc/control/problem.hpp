@@ -16,12 +16,19 @@ struct Problem {
   std::string message;  ///< the rule, with its unit, e.g. "must be > 0 s (the learning period)"
   Severity severity = Severity::kError;
 
-  /// "key = value: message" (with "warning: " in front for a warning).
+  /// "key = value: message" (with "warning: " in front for a warning), control characters
+  /// escaped (escape_control).
   [[nodiscard]] std::string to_string() const;
 };
 
 /// A number at full precision (%.17g), as every message prints it; "nan", "inf", "-inf" too.
 [[nodiscard]] std::string format_value(double v);
+
+/// Text as a message shows it: control characters (bytes below 0x20 and 0x7f) written as \n,
+/// \t, \r or \xHH, so that nothing a user typed reaches the terminal raw (an escape sequence,
+/// a carriage return overwriting the line, a newline faking a second message). With
+/// keep_newlines, '\n' and '\t' stay (a multi-line report). Other bytes are unchanged.
+[[nodiscard]] std::string escape_control(std::string_view text, bool keep_newlines = false);
 
 /// True when any problem is an error.
 [[nodiscard]] bool has_errors(const std::vector<Problem>& problems) noexcept;

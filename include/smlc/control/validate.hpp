@@ -26,8 +26,14 @@ namespace smlc {
 ///  - lead_samples >= 0; boundary_layer, u_limit_a finite and >= 0;
 ///  - leakage_per_s finite, >= 0 and < 1/(N dt) (the per-sample decay factor stays in (0, 1));
 ///  - max_table_entries >= 0.
+///  - N <= kMaxShapeFunctions (setup memory: the coefficients and the z table grow with N);
+///  - lead_samples below the samples of a period T/dt (a lead of a period is no lead).
 [[nodiscard]] std::vector<Problem> find_problems(const SmlcConfig& config, double sample_time_s,
                                                  const std::string& key_prefix = "");
+
+/// The most shape functions a controller takes (2^20: 8 MiB of coefficients; the largest basis
+/// with d = 2T/N of two samples at 100 kHz has N = T/dt, 100 000 for a 1 s period).
+inline constexpr int kMaxShapeFunctions = 1 << 20;
 
 /// Every problem of a PD/PID configuration (K, Lambda, Gamma, u_limit_a finite and >= 0).
 [[nodiscard]] std::vector<Problem> find_problems(const PidConfig& config, double sample_time_s,
