@@ -139,14 +139,19 @@ double peak_abs(std::span<const double> x, SampleRange r) {
   return m;
 }
 
-double harmonic_amplitude(std::span<const double> x, SampleRange r, const RecordGeometry& g,
-                          double frequency_hz) {
-  check_range(x, r);
+namespace {
+
+// The projection of harmonic_amplitude() on the samples x[k], k in [r.begin, r.end), held at
+// data[k - r.begin]: the phase of sample k is that of its index k (so a window held apart from
+// its record keeps the arithmetic of the record it came from).
+double harmonic_amplitude_at(const double* data, SampleRange r, const RecordGeometry& g,
+                             double frequency_hz) {
   if (r.size() == 0) return kNaN;
+  const auto x = [&](std::int64_t k) { return data[k - r.begin]; };
   const double len = static_cast<double>(r.size());
   if (frequency_hz == 0) {
     double sum = 0;
-    for (std::int64_t k = r.begin; k < r.end; ++k) sum += x[k];
+    for (std::int64_t k = r.begin; k < r.end; ++k) sum += x(k);
     return std::abs(sum / len);
   }
   const double order = frequency_hz * g.period_s;
@@ -162,8 +167,8 @@ double harmonic_amplitude(std::span<const double> x, SampleRange r, const Record
     const double inv_p = 1.0 / static_cast<double>(g.window_samples);
     for (std::int64_t k = r.begin; k < r.end; ++k) {
       const double angle = kTwoPi * static_cast<double>(residue) * inv_p;
-      re += x[k] * std::cos(angle);
-      im += x[k] * std::sin(angle);
+      re += x(k) * std::cos(angle);
+      im += x(k) * std::sin(angle);
       residue += step;
       if (residue >= p) residue -= p;
     }
@@ -171,11 +176,19 @@ double harmonic_amplitude(std::span<const double> x, SampleRange r, const Record
     const double w = kTwoPi * frequency_hz / g.sample_rate_hz;
     for (std::int64_t k = r.begin; k < r.end; ++k) {
       const double angle = w * static_cast<double>(k);
-      re += x[k] * std::cos(angle);
-      im += x[k] * std::sin(angle);
+      re += x(k) * std::cos(angle);
+      im += x(k) * std::sin(angle);
     }
   }
   return 2.0 / len * std::hypot(re, im);
+}
+
+}  // namespace
+
+double harmonic_amplitude(std::span<const double> x, SampleRange r, const RecordGeometry& g,
+                          double frequency_hz) {
+  check_range(x, r);
+  return harmonic_amplitude_at(x.data() + r.begin, r, g, frequency_hz);
 }
 
 RepeatableSplit repeatable_split(std::span<const double> x, SampleRange r,
@@ -207,8 +220,15 @@ RepeatableSplit repeatable_split(std::span<const double> x, SampleRange r,
   return out;
 }
 
-Psd welch_psd(std::span<const double> x, double sample_rate_hz, std::int64_t segment_samples) {
-  const auto n = static_cast<std::int64_t>(x.size());
+struct WelchAccumulator::Fft {
+  Eigen::FFT<double> fft;
+  std::vector<double> seg;
+  std::vector<std::complex<double>> spec;
+};
+
+WelchAccumulator::WelchAccumulator(std::int64_t n, double sample_rate_hz,
+                                   std::int64_t segment_samples)
+    : n_(n), sample_rate_hz_(sample_rate_hz), fft_(std::make_unique<Fft>()) {
   if (n < 2) {
     throw std::invalid_argument("welch_psd: needs at least 2 samples, got " + std::to_string(n));
   }
@@ -220,43 +240,73 @@ Psd welch_psd(std::span<const double> x, double sample_rate_hz, std::int64_t seg
     throw std::invalid_argument("welch_psd: segment_samples = " + std::to_string(segment_samples) +
                                 ": must be >= 0 (0 = automatic)");
   }
-  std::int64_t len = segment_samples == 0 ? 256 : segment_samples;
-  len = std::min(len, n);
-  const std::int64_t step = len - len / 2;  // 50 % overlap (noverlap = floor(len/2))
-  const std::int64_t segments = (n - len) / step + 1;
-  std::vector<double> window(static_cast<std::size_t>(len));
-  double wsum2 = 0;
-  for (std::int64_t i = 0; i < len; ++i) {
+  len_ = segment_samples == 0 ? 256 : segment_samples;
+  len_ = std::min(len_, n);
+  step_ = len_ - len_ / 2;  // 50 % overlap (noverlap = floor(len/2))
+  segments_ = (n - len_) / step_ + 1;
+  window_.resize(static_cast<std::size_t>(len_));
+  for (std::int64_t i = 0; i < len_; ++i) {
     // Periodic Hann, as scipy.signal.get_window("hann", len).
-    window[i] = 0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * static_cast<double>(i) /
-                                     static_cast<double>(len));
-    wsum2 += window[i] * window[i];
+    window_[i] = 0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * static_cast<double>(i) /
+                                      static_cast<double>(len_));
+    wsum2_ += window_[i] * window_[i];
   }
-  const std::int64_t bins = len / 2 + 1;
-  std::vector<double> acc(static_cast<std::size_t>(bins), 0.0);
-  Eigen::FFT<double> fft;
-  std::vector<double> seg(static_cast<std::size_t>(len));
-  std::vector<std::complex<double>> spec;
-  for (std::int64_t s = 0; s < segments; ++s) {
-    const std::int64_t off = s * step;
-    double mean = 0;
-    for (std::int64_t i = 0; i < len; ++i) mean += x[off + i];
-    mean /= static_cast<double>(len);
-    for (std::int64_t i = 0; i < len; ++i) seg[i] = (x[off + i] - mean) * window[i];
-    fft.fwd(spec, seg);
-    for (std::int64_t b = 0; b < bins; ++b) acc[b] += std::norm(spec[b]);
+  acc_.assign(static_cast<std::size_t>(len_ / 2 + 1), 0.0);
+  buffer_.reserve(static_cast<std::size_t>(len_));
+  fft_->seg.resize(static_cast<std::size_t>(len_));
+}
+
+WelchAccumulator::WelchAccumulator(WelchAccumulator&&) noexcept = default;
+WelchAccumulator& WelchAccumulator::operator=(WelchAccumulator&&) noexcept = default;
+WelchAccumulator::~WelchAccumulator() = default;
+
+void WelchAccumulator::add(std::span<const double> x) {
+  for (const double v : x) {
+    if (done_ == segments_ || seen_ >= n_) return;
+    buffer_.push_back(v);
+    ++seen_;
+    if (static_cast<std::int64_t>(buffer_.size()) == len_) {
+      transform();
+      buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(step_));
+    }
   }
+}
+
+void WelchAccumulator::transform() {
+  double mean = 0;
+  for (std::int64_t i = 0; i < len_; ++i) mean += buffer_[i];
+  mean /= static_cast<double>(len_);
+  std::vector<double>& seg = fft_->seg;
+  for (std::int64_t i = 0; i < len_; ++i) seg[i] = (buffer_[i] - mean) * window_[i];
+  fft_->fft.fwd(fft_->spec, seg);
+  const auto bins = static_cast<std::int64_t>(acc_.size());
+  for (std::int64_t b = 0; b < bins; ++b) acc_[b] += std::norm(fft_->spec[b]);
+  ++done_;
+}
+
+Psd WelchAccumulator::finish() const {
+  if (done_ < segments_) {
+    throw std::logic_error("welch_psd: " + std::to_string(seen_) + " of " + std::to_string(n_) +
+                           " samples given");
+  }
+  const auto bins = static_cast<std::int64_t>(acc_.size());
   Psd out;
-  out.segment_samples = len;
+  out.segment_samples = len_;
   out.frequency_hz.resize(static_cast<std::size_t>(bins));
   out.density.resize(static_cast<std::size_t>(bins));
-  const double scale = 1.0 / (sample_rate_hz * wsum2 * static_cast<double>(segments));
+  const double scale = 1.0 / (sample_rate_hz_ * wsum2_ * static_cast<double>(segments_));
   for (std::int64_t b = 0; b < bins; ++b) {
-    const bool edge = b == 0 || (len % 2 == 0 && b == len / 2);
-    out.frequency_hz[b] = static_cast<double>(b) * sample_rate_hz / static_cast<double>(len);
-    out.density[b] = acc[b] * scale * (edge ? 1.0 : 2.0);
+    const bool edge = b == 0 || (len_ % 2 == 0 && b == len_ / 2);
+    out.frequency_hz[b] = static_cast<double>(b) * sample_rate_hz_ / static_cast<double>(len_);
+    out.density[b] = acc_[b] * scale * (edge ? 1.0 : 2.0);
   }
   return out;
+}
+
+Psd welch_psd(std::span<const double> x, double sample_rate_hz, std::int64_t segment_samples) {
+  WelchAccumulator w(static_cast<std::int64_t>(x.size()), sample_rate_hz, segment_samples);
+  w.add(x);
+  return w.finish();
 }
 
 std::int64_t default_segment_samples(const RecordGeometry& g) {
@@ -285,12 +335,28 @@ std::optional<int> periods_below(std::span<const double> period_rms, double thre
 }
 
 MetricsAccumulator::MetricsAccumulator(const RecordGeometry& g, std::int64_t expected_samples,
-                                       std::vector<double> harmonics_hz)
-    : g_(g), harmonics_hz_(std::move(harmonics_hz)) {
-  const SampleRange steady = steady_window(g, expected_samples);
-  const SampleRange avg = averaging_window(g, expected_samples);
-  keep_begin_ = std::min(steady.size() > 0 ? steady.begin : expected_samples,
-                         avg.size() > 0 ? avg.begin : expected_samples);
+                                       std::vector<double> harmonics_hz,
+                                       std::int64_t psd_segment_samples)
+    : g_(g), harmonics_hz_(std::move(harmonics_hz)), expected_(expected_samples) {
+  steady_ = steady_window(g, expected_samples);
+  avg_ = averaging_window(g, expected_samples);
+  // The harmonics' phases count samples from where the windows' samples were once kept from
+  // (the earlier of the two windows): the same arithmetic as before the windows were held apart.
+  const std::int64_t kept_from = std::min(steady_.size() > 0 ? steady_.begin : expected_samples,
+                                          avg_.size() > 0 ? avg_.begin : expected_samples);
+  origin_ = steady_.begin - kept_from;
+  e_steady_.reserve(static_cast<std::size_t>(steady_.size()));
+  u_steady_.reserve(static_cast<std::size_t>(steady_.size()));
+  if (avg_.size() > 0) {
+    const auto w = static_cast<std::size_t>(g.window_samples);
+    rpe_sum_.assign(w, 0.0);
+    phase_mean_.assign(w, 0.0);
+    phase_m2_.assign(w, 0.0);
+  }
+  if (psd_segment_samples >= 0 && avg_.size() >= 2) {
+    psd_range_ = {expected_samples - avg_.size(), expected_samples};
+    welch_.emplace(psd_range_.size(), g.sample_rate_hz, psd_segment_samples);
+  }
   period_end_ = period_start(g, 1);
 }
 
@@ -299,6 +365,7 @@ void MetricsAccumulator::add(std::span<const double> e_um, std::span<const doubl
     throw std::invalid_argument("metrics: e has " + std::to_string(e_um.size()) +
                                 " samples but u has " + std::to_string(u_a.size()));
   }
+  const std::int64_t first = n_;
   for (std::size_t i = 0; i < e_um.size(); ++i, ++n_) {
     const double e = e_um[i];
     if (n_ == period_start(g_, period_)) {
@@ -317,9 +384,31 @@ void MetricsAccumulator::add(std::span<const double> e_um, std::span<const doubl
       period_end_ = period_start(g_, period_ + 1);
     }
     u_peak_ = std::max(u_peak_, std::abs(u_a[i]));
-    if (n_ >= keep_begin_) {
-      e_kept_.push_back(e);
-      u_kept_.push_back(u_a[i]);
+    if (n_ >= steady_.begin && n_ < steady_.end) {
+      e_steady_.push_back(e);
+      u_steady_.push_back(u_a[i]);
+    }
+    if (n_ >= avg_.begin && n_ < avg_.end) {
+      // Synchronous averaging: the per-phase sum (the RPE, summed window by window as the
+      // two-pass repeatable_split() does) and Welford's running mean and M2 per phase (the
+      // NRPE's variance without a second pass over the samples).
+      const std::int64_t off = n_ - avg_.begin;
+      const auto p = static_cast<std::size_t>(off % g_.window_samples);
+      const double count = static_cast<double>(off / g_.window_samples + 1);
+      rpe_sum_[p] += e;
+      const double delta = e - phase_mean_[p];
+      phase_mean_[p] += delta / count;
+      phase_m2_[p] += delta * (e - phase_mean_[p]);
+      if (p + 1 == rpe_sum_.size()) ++avg_windows_;
+    }
+  }
+  if (welch_) {
+    // The part of this block inside the spectrum's range, in order.
+    const std::int64_t from = std::max(first, psd_range_.begin);
+    const std::int64_t to = std::min(n_, psd_range_.end);
+    if (from < to) {
+      welch_->add(e_um.subspan(static_cast<std::size_t>(from - first),
+                               static_cast<std::size_t>(to - from)));
     }
   }
 }
@@ -329,36 +418,51 @@ ControllerMetrics MetricsAccumulator::finish() const {
   m.period_rms_um = period_rms_;
   m.period_peak_to_peak_um = period_p2p_;
   if (n_ > 0) m.u_peak_a = u_peak_;
-  // Windows of the record as it is, in the coordinates of the kept samples.
-  const auto local = [&](SampleRange r) -> std::optional<SampleRange> {
-    if (r.size() == 0 || r.begin < keep_begin_) return std::nullopt;
-    return SampleRange{r.begin - keep_begin_, r.end - keep_begin_};
-  };
-  const SampleRange steady_abs = steady_window(g_, n_);
-  if (const auto steady = local(steady_abs)) {
-    m.steady_begin = steady_abs.begin;
-    m.steady_end = steady_abs.end;
-    m.steady_rms_um = rms(e_kept_, *steady);
-    m.peak_to_peak_um = peak_to_peak(e_kept_, *steady);
-    m.u_rms_a = rms(u_kept_, *steady);
+  // The window metrics need the record complete (a shorter one's windows were not held).
+  if (n_ != expected_) return m;
+  if (steady_.size() > 0) {
+    const SampleRange all{0, steady_.size()};
+    m.steady_begin = steady_.begin;
+    m.steady_end = steady_.end;
+    m.steady_rms_um = rms(e_steady_, all);
+    m.peak_to_peak_um = peak_to_peak(e_steady_, all);
+    m.u_rms_a = rms(u_steady_, all);
     double mean = 0;
-    for (std::int64_t k = steady->begin; k < steady->end; ++k) mean += e_kept_[k];
-    mean /= static_cast<double>(steady->size());
+    for (const double e : e_steady_) mean += e;
+    mean /= static_cast<double>(steady_.size());
     double var = 0;
-    for (std::int64_t k = steady->begin; k < steady->end; ++k) {
-      var += (e_kept_[k] - mean) * (e_kept_[k] - mean);
+    for (const double e : e_steady_) var += (e - mean) * (e - mean);
+    m.three_sigma_um = 3.0 * std::sqrt(var / static_cast<double>(steady_.size()));
+    const SampleRange at{origin_, origin_ + steady_.size()};
+    m.harmonics_um[0.0] = harmonic_amplitude_at(e_steady_.data(), at, g_, 0.0);
+    for (double f : harmonics_hz_) {
+      m.harmonics_um[f] = harmonic_amplitude_at(e_steady_.data(), at, g_, f);
     }
-    m.three_sigma_um = 3.0 * std::sqrt(var / static_cast<double>(steady->size()));
-    // Amplitudes do not depend on where the kept samples start (a whole number of windows).
-    m.harmonics_um[0.0] = harmonic_amplitude(e_kept_, *steady, g_, 0.0);
-    for (double f : harmonics_hz_) m.harmonics_um[f] = harmonic_amplitude(e_kept_, *steady, g_, f);
   }
-  if (const auto avg = local(averaging_window(g_, n_))) {
-    const RepeatableSplit split = repeatable_split(e_kept_, *avg, g_);
-    m.rpe_peak_to_peak_um = split.rpe_peak_to_peak;
-    m.nrpe_3sigma_um = split.nrpe_3sigma;
+  if (avg_.size() > 0) {
+    const double windows = static_cast<double>(avg_windows_);
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo, sq = 0;
+    for (std::size_t p = 0; p < rpe_sum_.size(); ++p) {
+      const double rpe = rpe_sum_[p] / windows;
+      lo = std::min(lo, rpe);
+      hi = std::max(hi, rpe);
+      sq += phase_m2_[p];
+    }
+    m.rpe_peak_to_peak_um = hi - lo;
+    m.nrpe_3sigma_um = 3.0 * std::sqrt(sq / static_cast<double>(avg_.size()));
   }
   return m;
+}
+
+std::optional<Psd> MetricsAccumulator::psd() const {
+  if (!welch_ || n_ != expected_) return std::nullopt;
+  return welch_->finish();
+}
+
+std::size_t MetricsAccumulator::held_values() const noexcept {
+  return e_steady_.capacity() + u_steady_.capacity() + rpe_sum_.size() + phase_mean_.size() +
+         phase_m2_.size() + (welch_ ? welch_->held_samples() : 0) + period_rms_.size() +
+         period_p2p_.size();
 }
 
 ControllerMetrics compute_metrics(std::span<const double> e_um, std::span<const double> u_a,

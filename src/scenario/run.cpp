@@ -180,14 +180,19 @@ RunOutput run_scenario(const Scenario& s, const RunOptions& options) {
   if (options.analyze) predict_convergence(s, out.controllers, out.warnings);
   sim::SimulationSpec spec = simulation_spec(s);
   const std::vector<double> harmonics = s.harmonic_frequencies_hz();
+  // The metrics (and the spectrum) stream: their memory does not grow with the run's samples,
+  // only the record (record.signals / record.decimation) does.
+  const std::int64_t psd_segment =
+      options.psd ? analysis::default_segment_samples(out.geometry) : -1;
   std::vector<analysis::MetricsAccumulator> acc;
   for (std::size_t i = 0; i < s.controllers.size(); ++i) {
-    acc.emplace_back(out.geometry, spec.ticks, harmonics);
+    acc.emplace_back(out.geometry, spec.ticks, harmonics, psd_segment);
   }
   spec.on_block = [&](const sim::BlockView& v) {
     auto& a = acc[static_cast<std::size_t>(v.controller)];
     if (v.first_tick == 0 && a.samples() > 0) {
-      a = analysis::MetricsAccumulator(out.geometry, spec.ticks, harmonics);  // a rerun pass
+      a = analysis::MetricsAccumulator(out.geometry, spec.ticks, harmonics,
+                                       psd_segment);  // a rerun pass
     }
     a.add(v.e_um, v.u_a);
   };
@@ -213,13 +218,7 @@ RunOutput run_scenario(const Scenario& s, const RunOptions& options) {
       o.metrics.u_peak_a = peak;
     }
     if (options.psd && o.status == sim::RunStatus::kOk) {
-      const auto kept = acc[i].kept_error();
-      const analysis::SampleRange avg = analysis::averaging_window(out.geometry, spec.ticks);
-      if (avg.size() >= 2 && static_cast<std::int64_t>(kept.size()) >= avg.size()) {
-        o.psd =
-            analysis::welch_psd(kept.subspan(kept.size() - static_cast<std::size_t>(avg.size())),
-                                s.sample_rate_hz, analysis::default_segment_samples(out.geometry));
-      }
+      if (auto psd = acc[i].psd()) o.psd = std::move(*psd);
     }
     if (!o.learning && std::isnan(baseline_rms) && o.name.rfind("pd", 0) == 0 &&
         o.metrics.steady_rms_um) {

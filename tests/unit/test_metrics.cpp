@@ -249,4 +249,65 @@ TEST(Metrics, StreamedBlocksGiveTheSameMetricsAsOneBlock) {
   EXPECT_EQ(m.period_rms_um.size(), 7u);
   EXPECT_FALSE(m.steady_rms_um.has_value());
 }
+
+// Issue 17: the metrics stream in memory bounded by their windows, not by the record: a record
+// 100 times longer holds the same number of values.
+TEST(Metrics, HeldValuesDoNotGrowWithTheRecord) {
+  const auto g = sa::record_geometry(100e3, 1.0 / 60.0);
+  const std::vector<double> h{60};
+  const auto held = [&](std::int64_t n) {
+    sa::MetricsAccumulator acc(g, n, h, sa::default_segment_samples(g));
+    std::vector<double> e(1000, 0.5), u(1000, 0.1);
+    for (std::int64_t k = 0; k < n; k += 1000) {
+      const auto len = static_cast<std::size_t>(std::min<std::int64_t>(1000, n - k));
+      acc.add(std::span(e).first(len), std::span(u).first(len));
+    }
+    EXPECT_TRUE(acc.psd().has_value());
+    // The per-period metrics (two values a period) are the only part that grows.
+    return acc.held_values() - 2 * static_cast<std::size_t>(acc.finish().period_rms_um.size());
+  };
+  EXPECT_EQ(held(100'000), held(10'000'000));
+}
+
+// The streamed spectrum is welch_psd() on the record's last averaging-window length, bit for
+// bit; the RPE is the two-pass one bit for bit, the NRPE (Welford's update per phase instead of
+// a second pass) to rounding.
+TEST(Metrics, StreamedSpectrumAndSplitMatchTheTwoPassForms) {
+  const double fs = 100e3;
+  const auto g = sa::record_geometry(fs, 1.0 / 60.0);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0, 0.1);
+  const std::size_t n = 40000;
+  std::vector<double> e(n), u(n, 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) / fs;
+    e[k] = 3.0 + std::sin(2 * kPi * 60 * t) + 0.3 * std::sin(2 * kPi * 180 * t) + noise(rng);
+  }
+  const std::int64_t seg = sa::default_segment_samples(g);
+  sa::MetricsAccumulator acc(g, static_cast<std::int64_t>(n), {60, 180}, seg);
+  for (std::size_t k = 0; k < n; k += 777) {
+    const std::size_t len = std::min<std::size_t>(777, n - k);
+    acc.add(std::span(e).subspan(k, len), std::span(u).subspan(k, len));
+  }
+  const sa::SampleRange avg = sa::averaging_window(g, static_cast<std::int64_t>(n));
+  const auto psd = acc.psd();
+  ASSERT_TRUE(psd.has_value());
+  const auto whole =
+      sa::welch_psd(std::span(e).last(static_cast<std::size_t>(avg.size())), fs, seg);
+  EXPECT_EQ(psd->density, whole.density);
+  EXPECT_EQ(psd->frequency_hz, whole.frequency_hz);
+  const auto m = acc.finish();
+  const auto split = sa::repeatable_split(e, avg, g);
+  EXPECT_EQ(*m.rpe_peak_to_peak_um, split.rpe_peak_to_peak);
+  // Two backward-stable evaluations of one variance (a mean of 3 um removed per phase): they
+  // differ by rounding, a few ulps of the sum of squares over 20000 samples.
+  EXPECT_NEAR(*m.nrpe_3sigma_um, split.nrpe_3sigma, 1e-12 * split.nrpe_3sigma);
+  // Streamed in blocks, the Welch accumulator is welch_psd() itself.
+  sa::WelchAccumulator w(static_cast<std::int64_t>(n), fs, 1000);
+  for (std::size_t k = 0; k < n; k += 333)
+    w.add(std::span(e).subspan(k, std::min<std::size_t>(333, n - k)));
+  EXPECT_EQ(w.finish().density, sa::welch_psd(e, fs, 1000).density);
+  EXPECT_LE(w.held_samples(), 1000u);
+}
+
 }  // namespace

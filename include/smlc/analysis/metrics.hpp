@@ -16,6 +16,7 @@
 /// Real-time: no (analysis code; allocates).
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -92,6 +93,32 @@ struct Psd {
 /// Throws std::invalid_argument when fewer than 2 samples are given.
 [[nodiscard]] Psd welch_psd(std::span<const double> x, double sample_rate_hz,
                             std::int64_t segment_samples = 0);
+
+/// welch_psd() fed sample by sample: n samples announced at construction, each segment
+/// transformed when its last sample arrives, holding one segment and a half of samples. The
+/// same arithmetic in the same order as welch_psd() (which is this class fed at once).
+class WelchAccumulator {
+ public:
+  /// Throws std::invalid_argument as welch_psd() does.
+  WelchAccumulator(std::int64_t n, double sample_rate_hz, std::int64_t segment_samples = 0);
+  WelchAccumulator(WelchAccumulator&&) noexcept;
+  WelchAccumulator& operator=(WelchAccumulator&&) noexcept;
+  ~WelchAccumulator();
+  /// The next samples (at most n in all; more are ignored).
+  void add(std::span<const double> x);
+  /// The spectrum; throws std::logic_error before all n samples were added.
+  [[nodiscard]] Psd finish() const;
+  /// Samples held (bounded by the segment length, whatever n).
+  [[nodiscard]] std::size_t held_samples() const noexcept { return buffer_.size(); }
+
+ private:
+  void transform();
+  std::int64_t n_ = 0, len_ = 0, step_ = 0, segments_ = 0, done_ = 0, seen_ = 0;
+  double sample_rate_hz_ = 0, wsum2_ = 0;
+  std::vector<double> window_, buffer_, acc_;
+  struct Fft;
+  std::unique_ptr<Fft> fft_;
+};
 /// The segment length smlc uses for its spectra: the smallest power of two >= 4 fs T, so the
 /// resolution is at most f0/4.
 [[nodiscard]] std::int64_t default_segment_samples(const RecordGeometry& g);
@@ -132,28 +159,40 @@ struct ControllerMetrics {
                                                 const RecordGeometry& g,
                                                 std::span<const double> harmonics_hz);
 
-/// The same metrics from a record streamed block by block (the simulator's on_block), holding
-/// only the samples of the windows that need them (the last half of the expected record), so a
-/// long run does not keep every sample. compute_metrics() is this class fed in one block.
-/// When the record ends before `expected_samples` (divergence), the window metrics are those of
-/// the samples kept, or nullopt when the windows of the shorter record were not kept.
+/// The same metrics from a record streamed block by block (the simulator's on_block), in
+/// memory that does not grow with the record: the samples of the steady window (whole repeat
+/// windows covering 3 periods), per-phase sums over the averaging window (synchronous
+/// averaging, the NRPE's variance by Welford's update per phase) and, when asked for, the
+/// Welch spectrum of the record's last averaging-window length streamed (WelchAccumulator).
+/// compute_metrics() is this class fed in one block. The window metrics (and the spectrum)
+/// need the record complete: when it ends before `expected_samples` (divergence) they are
+/// nullopt, the per-period ones are those of its complete periods.
 class MetricsAccumulator {
  public:
+  /// psd_segment_samples: -1 no spectrum; 0 or more, the Welch segment (as welch_psd()).
   MetricsAccumulator(const RecordGeometry& g, std::int64_t expected_samples,
-                     std::vector<double> harmonics_hz);
+                     std::vector<double> harmonics_hz, std::int64_t psd_segment_samples = -1);
   /// The next samples, in order (e and u of equal length).
   void add(std::span<const double> e_um, std::span<const double> u_a);
   [[nodiscard]] std::int64_t samples() const noexcept { return n_; }
-  /// The error samples kept (the last ones, from the start of the kept windows).
-  [[nodiscard]] std::span<const double> kept_error() const noexcept { return e_kept_; }
   [[nodiscard]] ControllerMetrics finish() const;
+  /// The Welch PSD of the error over the last averaging-window length of the record, when asked
+  /// for, the record is complete and that length is at least 2 samples; else nullopt.
+  [[nodiscard]] std::optional<Psd> psd() const;
+  /// Samples (and per-phase sums) held: bounded by the windows, not the record's length.
+  [[nodiscard]] std::size_t held_values() const noexcept;
 
  private:
   RecordGeometry g_;
   std::vector<double> harmonics_hz_;
+  std::int64_t expected_ = 0;
   std::int64_t n_ = 0;
-  std::int64_t keep_begin_ = 0;
-  std::vector<double> e_kept_, u_kept_;
+  SampleRange steady_, avg_, psd_range_;
+  std::int64_t origin_ = 0;  // the index origin of the harmonics' phase (see metrics.cpp)
+  std::vector<double> e_steady_, u_steady_;
+  std::vector<double> rpe_sum_, phase_mean_, phase_m2_;
+  std::int64_t avg_windows_ = 0;
+  std::optional<WelchAccumulator> welch_;
   std::int64_t period_ = 0;
   std::int64_t period_end_ = 0;
   double period_sum_sq_ = 0, period_min_ = 0, period_max_ = 0;
