@@ -603,6 +603,12 @@ std::vector<CliCase> run_cli_cases(const std::string& cli, const std::string& so
   return cases;
 }
 
+ChildResult run_child(const std::vector<std::string>& argv, const std::string& stdout_path,
+                      const std::string& stderr_path, double timeout_s) {
+  const Spawned r = spawn(argv, false, stdout_path, stderr_path, timeout_s);
+  return {r.exit_code, r.signal, r.timed_out, r.stderr_text};
+}
+
 std::vector<FaultRow> cli_rows(const std::string& cli, const std::string& source_dir,
                                const std::string& scratch_dir) {
   const std::vector<CliCase> cases = run_cli_cases(cli, source_dir, scratch_dir);

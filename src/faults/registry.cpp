@@ -5,6 +5,7 @@
 
 #include "smlc/faults/bad_input.hpp"
 #include "smlc/faults/faults.hpp"
+#include "smlc/faults/hostile_input.hpp"
 #include "smlc/faults/large_basis.hpp"
 
 namespace smlc::faults {
@@ -87,6 +88,15 @@ const std::vector<FaultCase>& fault_cases() {
          if (o.scratch_dir.empty()) std::filesystem::remove_all(dir, ec);
          return rows;
        }},
+      {"hostile", "Hostile input", false,
+       [](const FaultOptions& o) {
+         if (o.cli_path.empty()) return std::vector<FaultRow>{};
+         const std::string dir = scratch(o, "hostile");
+         auto rows = hostile_rows(o.cli_path, dir);
+         std::error_code ec;
+         if (o.scratch_dir.empty()) std::filesystem::remove_all(dir, ec);
+         return rows;
+       }},
   };
   return cases;
 }
@@ -94,6 +104,12 @@ const std::vector<FaultCase>& fault_cases() {
 std::vector<FaultRow> run_faults(const std::vector<std::string>& only,
                                  const FaultOptions& options) {
   for (const std::string& id : only) {
+    // An empty id would be a prefix of every case: refused, never "everything".
+    if (id.empty()) {
+      throw std::invalid_argument(
+          "--only: an empty case id (give ids separated by commas, for example --only "
+          "dropout_10,glitch)");
+    }
     bool found = false;
     for (const FaultCase& c : fault_cases())
       found = found || c.id.rfind(id, 0) == 0 || id.rfind(c.id, 0) == 0;

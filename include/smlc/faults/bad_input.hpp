@@ -54,6 +54,20 @@ struct CliCase {
                                                  const std::string& source_dir,
                                                  const std::string& scratch_dir);
 
+/// What a child process did.
+struct ChildResult {
+  int exit_code = -1;  ///< -1: did not exit normally
+  int signal = 0;      ///< terminating signal, 0 if none
+  bool timed_out = false;
+  std::string stderr_text;
+};
+
+/// Runs argv (argv[0] an absolute path) with stdout to `stdout_path` and stderr captured in
+/// `stderr_path`, in its own process group, killed after timeout_s.
+[[nodiscard]] ChildResult run_child(const std::vector<std::string>& argv,
+                                    const std::string& stdout_path, const std::string& stderr_path,
+                                    double timeout_s);
+
 /// The cases grouped into rows by input class.
 [[nodiscard]] std::vector<FaultRow> cli_rows(const std::string& cli, const std::string& source_dir,
                                              const std::string& scratch_dir);
