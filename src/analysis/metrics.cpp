@@ -220,6 +220,78 @@ RepeatableSplit repeatable_split(std::span<const double> x, SampleRange r,
   return out;
 }
 
+RepeatableAccumulator::RepeatableAccumulator(std::int64_t sectors, std::int64_t discard_samples)
+    : sectors_(sectors), discard_(discard_samples) {
+  if (sectors < 1) {
+    throw std::invalid_argument("repeatable metrics: sectors = " + std::to_string(sectors) +
+                                ": must be >= 1 (samples per revolution)");
+  }
+  if (discard_samples < 0) {
+    throw std::invalid_argument("repeatable metrics: discard_samples = " +
+                                std::to_string(discard_samples) + ": must be >= 0");
+  }
+  const auto n = static_cast<std::size_t>(sectors);
+  current_.assign(n, 0.0);
+  mean_.assign(n, 0.0);
+  m2_.assign(n, 0.0);
+}
+
+void RepeatableAccumulator::add(std::span<const double> pes) {
+  std::size_t i = 0;
+  if (seen_ < discard_) {
+    const auto skip = static_cast<std::size_t>(
+        std::min<std::int64_t>(discard_ - seen_, static_cast<std::int64_t>(pes.size())));
+    seen_ += static_cast<std::int64_t>(skip);
+    i = skip;
+  }
+  for (; i < pes.size(); ++i, ++seen_) {
+    current_[static_cast<std::size_t>(filled_)] = pes[i];
+    if (++filled_ < sectors_) continue;
+    // A whole revolution: Welford's update of every sector's mean and squared deviations.
+    ++revolutions_;
+    const double r = static_cast<double>(revolutions_);
+    for (std::size_t j = 0; j < current_.size(); ++j) {
+      const double d = current_[j] - mean_[j];
+      mean_[j] += d / r;
+      m2_[j] += d * (current_[j] - mean_[j]);
+    }
+    filled_ = 0;
+  }
+}
+
+std::optional<RepeatableMetrics> RepeatableAccumulator::finish() const {
+  if (revolutions_ < 2) return std::nullopt;
+  RepeatableMetrics m;
+  m.sectors = sectors_;
+  m.discard_samples = discard_;
+  m.revolutions = revolutions_;
+  m.rpe = mean_;
+  const auto [lo, hi] = std::minmax_element(mean_.begin(), mean_.end());
+  m.rpe_pp = *hi - *lo;
+  const double r = static_cast<double>(revolutions_);
+  const double s = static_cast<double>(sectors_);
+  double sum_m2 = 0, grand = 0;
+  for (std::size_t j = 0; j < mean_.size(); ++j) {
+    sum_m2 += m2_[j];
+    grand += mean_[j];
+  }
+  grand /= s;
+  m.nrpe_3sigma = 3.0 * std::sqrt(sum_m2 / (r - 1.0) / s);
+  // Total squared deviation = within sectors + between sectors (exact decomposition).
+  double between = 0;
+  for (double v : mean_) between += (v - grand) * (v - grand);
+  m.pes_3sigma = 3.0 * std::sqrt((sum_m2 + r * between) / (r * s - 1.0));
+  return m;
+}
+
+std::optional<RepeatableMetrics> repeatable_metrics(std::span<const double> pes,
+                                                    std::int64_t sectors,
+                                                    std::int64_t discard_samples) {
+  RepeatableAccumulator acc(sectors, discard_samples);
+  acc.add(pes);
+  return acc.finish();
+}
+
 struct WelchAccumulator::Fft {
   Eigen::FFT<double> fft;
   std::vector<double> seg;

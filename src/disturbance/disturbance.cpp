@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "smlc/kernel/phase_clock.hpp"
+#include "smlc/lti/lti.hpp"
 
 namespace smlc {
 namespace {
@@ -101,6 +102,34 @@ std::vector<std::string> find_signal_problems(const SignalSpec& spec, double fs,
       }
     }
   }
+  for (std::size_t i = 0; i < spec.sector_tables.size(); ++i) {
+    const auto& t = spec.sector_tables[i];
+    const std::string p = prefix + ".sector_tables[" + std::to_string(i) + "]";
+    if (t.values.empty()) out.push_back(p + ".values: empty: at least 1 value is needed");
+    for (std::size_t j = 0; j < t.values.size(); ++j) {
+      if (!std::isfinite(t.values[j])) {
+        out.push_back(p + ".values[" + std::to_string(j) + "] = " + num(t.values[j]) +
+                      ": must be finite");
+      }
+    }
+  }
+  for (std::size_t i = 0; i < spec.shaped.size(); ++i) {
+    for (std::size_t j = 0; j < spec.shaped[i].filters.size(); ++j) {
+      const Resonance& r = spec.shaped[i].filters[j];
+      const std::string p =
+          prefix + ".shaped[" + std::to_string(i) + "].filters[" + std::to_string(j) + "]";
+      if (!(std::isfinite(r.frequency_hz) && r.frequency_hz > 0 && r.frequency_hz < nyquist)) {
+        out.push_back(p + ".frequency_hz = " + num(r.frequency_hz) +
+                      ": must be positive and below Nyquist fs/2 = " + num(nyquist) + " Hz");
+      }
+      if (!(std::isfinite(r.damping) && r.damping > 0 && r.damping < 1)) {
+        out.push_back(p + ".damping = " + num(r.damping) + ": must be in (0, 1)");
+      }
+      if (!(std::isfinite(r.gain) && r.gain >= 0)) {
+        out.push_back(p + ".gain = " + num(r.gain) + ": must be finite and >= 0");
+      }
+    }
+  }
   for (std::size_t i = 0; i < spec.noises.size(); ++i) {
     const auto& n = spec.noises[i];
     if (!(std::isfinite(n.std_dev) && n.std_dev >= 0)) {
@@ -158,6 +187,20 @@ SignalGenerator::SignalGenerator(const SignalSpec& spec, double fs, std::uint64_
     c.f0_hz = t.f0_hz;
     setup(c);
   }
+  for (const auto& t : spec.sector_tables) tables_.push_back({t.values, 0});
+  for (const auto& sh : spec.shaped) {
+    for (const Resonance& r : sh.filters) {
+      const ResonatorMatrices m = discretize_resonance(r, dt_);
+      Resonator z;
+      for (int i = 0; i < 2; ++i) {
+        for (int j = 0; j < 2; ++j) z.phi[i][j] = m.phi[i][j];
+        z.g[i] = m.gamma[i] * r.gain;
+        z.c[i] = m.c[i];
+      }
+      z.normal.seed(derive_seed(seed, r.stream_id));
+      resonators_.push_back(z);
+    }
+  }
   for (const auto& n : spec.noises) {
     Noise z;
     z.std_dev = n.std_dev;
@@ -210,6 +253,26 @@ void SignalGenerator::fill(std::span<double> out) noexcept {
         a += c.inc;
       }
       c.acc = a;
+    }
+  }
+  for (auto& t : tables_) {
+    const std::size_t size = t.values.size();
+    std::size_t pos = t.pos;
+    for (double& v : out) {
+      v = v + t.values[pos];
+      if (++pos == size) pos = 0;
+    }
+    t.pos = pos;
+  }
+  for (auto& z : resonators_) {
+    for (double& v : out) {
+      const double y = z.c[0] * z.x[0] + z.c[1] * z.x[1];
+      const double n = z.normal();
+      const double x0 = z.phi[0][0] * z.x[0] + z.phi[0][1] * z.x[1] + z.g[0] * n;
+      const double x1 = z.phi[1][0] * z.x[0] + z.phi[1][1] * z.x[1] + z.g[1] * n;
+      z.x[0] = x0;
+      z.x[1] = x1;
+      v = v + y;
     }
   }
   for (auto& z : noise_) {
@@ -285,6 +348,30 @@ bool SignalGenerator::set_frequency(int index, double f0_hz) noexcept {
     c.inc = increment(f0_hz, dt_);
   }
   return true;
+}
+
+ResonatorMatrices discretize_resonance(const Resonance& r, double dt) {
+  if (!(std::isfinite(r.frequency_hz) && r.frequency_hz > 0) ||
+      !(std::isfinite(r.damping) && r.damping > 0 && r.damping < 1) ||
+      !(std::isfinite(dt) && dt > 0)) {
+    throw std::invalid_argument("resonance: frequency_hz = " + num(r.frequency_hz) +
+                                ", damping = " + num(r.damping) + ", dt = " + num(dt) +
+                                ": need frequency > 0, damping in (0, 1), dt > 0");
+  }
+  const double w = kTwoPi * r.frequency_hz;
+  Matrix a(2, 2), b(2, 1), c(1, 2), d(1, 1);
+  a << 0.0, 1.0, -w * w, -2.0 * r.damping * w;
+  b << 0.0, 2.0 * r.damping * w * w;
+  c << 1.0, 0.0;
+  d << 0.0;
+  const StateSpace zd = c2d(StateSpace(a, b, c, d), dt);
+  ResonatorMatrices m{};
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 2; ++j) m.phi[i][j] = zd.A()(i, j);
+    m.gamma[i] = zd.B()(i, 0);
+    m.c[i] = zd.C()(0, i);
+  }
+  return m;
 }
 
 }  // namespace smlc

@@ -33,6 +33,34 @@ ojson list(const std::vector<double>& v) {
   return a;
 }
 
+// The repeatable / non-repeatable split (DESIGN.md section 6): the discard and the revolutions
+// used, then rpe_pp, nrpe_3sigma, pes_3sigma in the scenario's position unit (_um, or _track)
+// and, with a track pitch, in % of it (_pct_tp). null when not computed (too short a run, a
+// repeat window that is not exact, a diverged controller).
+ojson repeatable_json(const analysis::ControllerMetrics& m, const scenario::Scenario& s) {
+  if (!m.repeatable) return nullptr;
+  const analysis::RepeatableMetrics& r = *m.repeatable;
+  ojson o;
+  o["signal"] = "pes";
+  o["discard_s"] = static_cast<double>(r.discard_samples) / s.sample_rate_hz;
+  o["samples_per_revolution"] = r.sectors;
+  o["revolutions"] = r.revolutions;
+  const double pitch = s.metrics.track_pitch_um;
+  const bool track = s.metrics.position_unit == "track";
+  const std::string unit = track ? "_track" : "_um";
+  const std::pair<const char*, double> values[] = {
+      {"rpe_pp", r.rpe_pp}, {"nrpe_3sigma", r.nrpe_3sigma}, {"pes_3sigma", r.pes_3sigma}};
+  for (const auto& [name, v] : values) {
+    o[std::string(name) + unit] = finite_or_null(track ? v / pitch : v);
+  }
+  if (pitch > 0) {
+    for (const auto& [name, v] : values) {
+      o[std::string(name) + "_pct_tp"] = finite_or_null(100.0 * v / pitch);
+    }
+  }
+  return o;
+}
+
 }  // namespace
 
 std::string summary_json(const scenario::RunOutput& run) {
@@ -76,6 +104,7 @@ std::string summary_json(const scenario::RunOutput& run) {
     mj["u_peak_a"] = opt(m.u_peak_a);
     mj["rpe_peak_to_peak_um"] = opt(m.rpe_peak_to_peak_um);
     mj["nrpe_3sigma_um"] = opt(m.nrpe_3sigma_um);
+    mj["repeatable"] = repeatable_json(m, s);
     mj["steady_window_s"] =
         m.steady_end > m.steady_begin
             ? ojson::array({static_cast<double>(m.steady_begin) / s.sample_rate_hz,

@@ -1,5 +1,8 @@
 #pragma once
 // Internal to the scenario loader: raw trees and their positions.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -35,5 +38,26 @@ nlohmann::json parse_override_value(const std::string& text);
 
 /// The resolved configuration as nested ordered JSON (to_json's tree).
 nlohmann::ordered_json resolved_tree(const Scenario& s);
+
+/// What a loader file outside load.cpp reads keys through (load.cpp's Loader behind it): typed
+/// values with defaults for absent or bad keys, and error reporting with the key's position.
+struct KeyAccess {
+  std::function<bool(const std::string&)> given;   ///< written (file or --set)
+  std::function<bool(const std::string&)> usable;  ///< written and of the right type and range
+  std::function<double(const std::string&, double)> num;
+  std::function<bool(const std::string&, bool)> boolean;
+  std::function<std::string(const std::string&, const std::string&)> str;
+  std::function<std::vector<double>(const std::string&)> floats;  ///< empty when not usable
+  std::function<std::vector<int>(const std::string&)> ints;       ///< empty when not usable
+  std::function<std::string(const std::string&)> text;  ///< the value as messages print it
+  /// An error at key: "key = value: rule".
+  std::function<void(const std::string&, const std::string&, const std::string&)> error;
+  std::filesystem::path base;  ///< the scenario's folder (relative files)
+};
+
+/// Keys runout.*, flutter.*, metrics.* (load_sensor_side.cpp): fills s.runout, s.flutter and
+/// s.metrics, reading table files, and reports every problem through k.error. Needs
+/// s.sample_rate_hz, s.seed and s.disturbance.f0_hz resolved.
+void build_sensor_side(const KeyAccess& k, Scenario& s);
 
 }  // namespace smlc::scenario::detail

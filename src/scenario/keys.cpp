@@ -227,9 +227,73 @@ std::vector<KeySpec> build_table() {
                "phase phi_h of each harmonic at t = 0"});
   k.push_back({"disturbance.input_noise_std_a", T::kFloat, "A", "0",
                "white noise added to the input (standard deviation)", 0});
+  k.push_back({"disturbance.input_noise_at_plant_rate", T::kBool, "-", "false",
+               "draw the white input noise at the plant rate sample_rate_hz x plant.substeps "
+               "(input_noise_std_a per plant sample: force noise at the fast rate)"});
   k.push_back({"disturbance.rro_um", T::kFloatArray, "um", "[]",
                "repeatable runout: the track position over one period 1/f0 (equally spaced, "
                "linearly interpolated), the reference the head must follow"});
+  // --- sensor-side runout, shaped noise, the repeatable metrics (load_sensor_side.cpp)
+  k.push_back({"runout.harmonic_orders", T::kIntArray, "-", "[]",
+               "runout at the sensor: harmonic orders h of the rotation disturbance.f0_hz, "
+               "added to the measurement as sum a_h sin(2 pi h f0 t + phi_h)",
+               1});
+  k.push_back({"runout.harmonic_amplitudes_um", T::kFloatArray, "um", "[]",
+               "peak amplitude a_h of each runout harmonic"});
+  k.push_back({"runout.harmonic_phases_rad", T::kFloatArray, "rad", "zeros",
+               "phase phi_h of each runout harmonic at t = 0 (not with random_phases)"});
+  k.push_back({"runout.random_phases", T::kBool, "-", "false",
+               "draw each runout harmonic's phase uniformly in [0, 2 pi) from random stream 3 "
+               "of the seed"});
+  k.push_back({"runout.table_um", T::kFloatArray, "um", "[]",
+               "runout at the sensor: one value per sector (per sample), sample_rate_hz / "
+               "disturbance.f0_hz values repeated every revolution (not with table_file)"});
+  k.push_back({"runout.table_file", T::kString, "-", "\"\"",
+               "the runout table from a file, relative to the scenario's folder: .csv (numbers "
+               "separated by commas or line breaks, # comments), .toml (the array under "
+               "table_variable) or .mat (the double vector table_variable, via libmatio)"});
+  k.push_back({"runout.table_variable", T::kString, "-", "\"RROSequence\"",
+               "the .mat variable or TOML key holding the runout table"});
+  k.push_back({"runout.table_scale", T::kFloat, "um/unit", "1",
+               "factor applied to the file's table values (e.g. 0.254 um per track)"});
+  k.push_back({"flutter.location",
+               T::kString,
+               "-",
+               "\"sensor\"",
+               "where the shaped noise is added: sensor (to the measurement, um, at "
+               "sample_rate_hz) or input (to the plant input, A, at the plant rate)",
+               -kInf,
+               kInf,
+               false,
+               {"sensor", "input"}});
+  k.push_back({"flutter.frequencies_hz", T::kFloatArray, "Hz", "[]",
+               "centre frequency of each resonant filter 2 zeta w^2 / (s^2 + 2 zeta w s + w^2) "
+               "(ZOH-discretised, driven by its own white noise: stream 16 + i)",
+               0, kInf, true});
+  k.push_back({"flutter.damping", T::kFloatArray, "-", "[]", "damping ratio zeta of each filter", 0,
+               1, true});
+  k.push_back({"flutter.gains", T::kFloatArray, "um or A", "[]",
+               "standard deviation per sample of each filter's white drive (um at the sensor, "
+               "A at the input)",
+               0});
+  k.push_back({"metrics.discard_s", T::kFloat, "s", "half the run",
+               "PES samples before this time are not used by the repeatable / non-repeatable "
+               "split (default: the last half of the run in whole revolutions)",
+               0});
+  k.push_back({"metrics.position_unit",
+               T::kString,
+               "-",
+               "\"um\"",
+               "unit of the repeatable / non-repeatable split in summary.json: um, or track "
+               "(um / metrics.track_pitch_um)",
+               -kInf,
+               kInf,
+               false,
+               {"um", "track"}});
+  k.push_back({"metrics.track_pitch_um", T::kFloat, "um", "0",
+               "track pitch: > 0 also reports the split in % of it (required with "
+               "position_unit = track)",
+               0});
   // --- sensor, actuator
   k.push_back({"sensor.noise_std_um", T::kFloat, "um", "0",
                "white measurement noise (standard deviation)", 0});
@@ -472,7 +536,8 @@ std::string suggest_key(std::string_view unknown) {
 
 std::string suggest_table(std::string_view unknown) {
   static const std::vector<std::string_view> tables = {"plant",    "disturbance", "sensor",
-                                                       "actuator", "record",      "controllers"};
+                                                       "actuator", "record",      "runout",
+                                                       "flutter",  "metrics",     "controllers"};
   std::string best;
   int best_d = 1 << 30;
   for (std::string_view t : tables) {

@@ -301,8 +301,8 @@ bool type_ok(KeyType t, const json& v) {
   return false;
 }
 
-const std::set<std::string> kTables = {"plant",    "disturbance", "sensor",
-                                       "actuator", "record",      "controllers"};
+const std::set<std::string> kTables = {"plant",  "disturbance", "sensor",  "actuator",   "record",
+                                       "runout", "flutter",     "metrics", "controllers"};
 
 /// Where an override came from: the command line (--set) or a run's `set` in the file.
 struct Origin {
@@ -652,6 +652,27 @@ namespace smlc::scenario {
 namespace {
 
 using Sev = Problem::Severity;
+
+// The Loader behind the interface of the loader files outside this one (detail.hpp).
+detail::KeyAccess key_access(Loader& L) {
+  detail::KeyAccess k;
+  k.given = [&L](const std::string& key) { return L.given(key); };
+  k.usable = [&L](const std::string& key) { return L.usable(key); };
+  k.num = [&L](const std::string& key, double def) { return L.num(key, def); };
+  k.boolean = [&L](const std::string& key, bool def) { return L.boolean(key, def); };
+  k.str = [&L](const std::string& key, const std::string& def) { return L.str(key, def); };
+  k.floats = [&L](const std::string& key) { return L.list<double>(key, {}); };
+  k.ints = [&L](const std::string& key) { return L.list<int>(key, {}); };
+  k.text = [&L](const std::string& key) {
+    const json* v = L.find(key);
+    return v ? value_text(*v) : std::string("(missing)");
+  };
+  k.error = [&L](const std::string& key, const std::string& value, const std::string& rule) {
+    L.add(key, value, rule);
+  };
+  k.base = L.base();
+  return k;
+}
 
 void read_plant_file(Loader& L, PlantConfig& p) {
   fs::path file = p.file;
@@ -1266,6 +1287,7 @@ std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::
   }
   check_disturbance(L, s);
   s.plant = build_plant(L);
+  detail::build_sensor_side(key_access(L), s);
   // Controllers.
   if (const json* ctl = L.find("controllers"); ctl && ctl->is_object() && !ctl->empty()) {
     for (const auto& [name, v] : ctl->items()) {

@@ -24,12 +24,37 @@ sim::SimulationSpec simulation_spec(const Scenario& s) {
   }
   spec.input_disturbance.sinusoids.push_back(cs);
   if (d.input_noise_std_a > 0) {
-    spec.input_disturbance.noises.push_back({d.input_noise_std_a, sim::kInputNoiseStream});
+    SignalSpec& at = d.input_noise_at_plant_rate ? spec.fast_input : spec.input_disturbance;
+    at.noises.push_back({d.input_noise_std_a, sim::kInputNoiseStream});
   }
   if (s.sensor.noise_std_um > 0) {
     spec.measurement.noises.push_back({s.sensor.noise_std_um, sim::kMeasurementNoiseStream});
   }
   if (!d.rro_um.empty()) spec.reference.runouts.push_back({d.f0_hz, d.rro_um});
+  // Sensor-side runout and shaped noise (keys runout.*, flutter.*).
+  const RunoutConfig& ro = s.runout;
+  if (!ro.harmonic_orders.empty()) {
+    CompositeSinusoid h;
+    h.f0_hz = d.f0_hz;
+    for (std::size_t i = 0; i < ro.harmonic_orders.size(); ++i) {
+      h.harmonics.push_back(
+          {ro.harmonic_orders[i], ro.harmonic_amplitudes_um[i], ro.harmonic_phases_rad[i]});
+    }
+    spec.measurement.sinusoids.push_back(h);
+  }
+  if (!ro.table_um.empty()) spec.measurement.sector_tables.push_back({ro.table_um});
+  if (!s.flutter.empty()) {
+    ShapedNoise sh;
+    for (std::size_t i = 0; i < s.flutter.frequencies_hz.size(); ++i) {
+      sh.filters.push_back({s.flutter.frequencies_hz[i], s.flutter.damping[i], s.flutter.gains[i],
+                            kFlutterStreamBase + i});
+    }
+    if (s.flutter.location == "sensor") {
+      spec.measurement.shaped.push_back(sh);
+    } else {
+      spec.fast_input.shaped.push_back(sh);
+    }
+  }
   spec.sensor.resolution_um = s.sensor.quantization_um;
   spec.sensor.delay_samples = s.sensor.delay_samples;
   spec.actuator.limit_a = s.actuator_saturation_a;
@@ -188,13 +213,27 @@ RunOutput run_scenario(const Scenario& s, const RunOptions& options) {
   for (std::size_t i = 0; i < s.controllers.size(); ++i) {
     acc.emplace_back(out.geometry, spec.ticks, harmonics, psd_segment);
   }
+  // The repeatable / non-repeatable split of the PES over whole revolutions (the repeat
+  // window) after the stated discard (default: where the averaging window starts).
+  const std::int64_t discard =
+      s.metrics.discard_s
+          ? static_cast<std::int64_t>(std::ceil(*s.metrics.discard_s * s.sample_rate_hz - 1e-9))
+          : analysis::averaging_window(out.geometry, spec.ticks).begin;
+  const bool split = out.geometry.repeat_window_exact;
+  std::vector<analysis::RepeatableAccumulator> rep;
+  for (std::size_t i = 0; i < s.controllers.size() && split; ++i) {
+    rep.emplace_back(out.geometry.window_samples, discard);
+  }
   spec.on_block = [&](const sim::BlockView& v) {
-    auto& a = acc[static_cast<std::size_t>(v.controller)];
+    const auto c = static_cast<std::size_t>(v.controller);
+    auto& a = acc[c];
     if (v.first_tick == 0 && a.samples() > 0) {
       a = analysis::MetricsAccumulator(out.geometry, spec.ticks, harmonics,
                                        psd_segment);  // a rerun pass
+      if (split) rep[c] = analysis::RepeatableAccumulator(out.geometry.window_samples, discard);
     }
     a.add(v.e_um, v.u_a);
+    if (split) rep[c].add(v.pes_um);
   };
   const auto t0 = std::chrono::steady_clock::now();
   out.sim = sim::simulate(spec);
@@ -207,6 +246,7 @@ RunOutput run_scenario(const Scenario& s, const RunOptions& options) {
     o.diverged_at_s = r.diverged_at_s;
     o.diverged_cause = r.status == sim::RunStatus::kDiverged ? to_string(r.diverged_cause) : "";
     o.metrics = acc[i].finish();
+    if (split) o.metrics.repeatable = rep[i].finish();
     if (o.status == sim::RunStatus::kDiverged) {
       // A diverged controller has no steady state: its window metrics are null.
       const auto periods = o.metrics.period_rms_um;

@@ -85,10 +85,31 @@ ojson resolved_tree(const Scenario& s) {
   di["harmonic_amplitudes_a"] = d.harmonic_amplitudes_a;
   di["harmonic_phases_rad"] = d.harmonic_phases_rad;
   di["input_noise_std_a"] = d.input_noise_std_a;
+  if (d.input_noise_at_plant_rate) di["input_noise_at_plant_rate"] = true;
   di["rro_um"] = d.rro_um;
   o["sensor"]["noise_std_um"] = s.sensor.noise_std_um;
   o["sensor"]["quantization_um"] = s.sensor.quantization_um;
   o["sensor"]["delay_samples"] = s.sensor.delay_samples;
+  if (!s.runout.empty()) {
+    ojson& r = o["runout"];
+    r["harmonic_orders"] = s.runout.harmonic_orders;
+    r["harmonic_amplitudes_um"] = s.runout.harmonic_amplitudes_um;
+    r["harmonic_phases_rad"] = s.runout.harmonic_phases_rad;
+    r["table_um"] = s.runout.table_um;  // resolved (a file's values, scaled)
+  }
+  if (!s.flutter.empty()) {
+    ojson& f = o["flutter"];
+    f["location"] = s.flutter.location;
+    f["frequencies_hz"] = s.flutter.frequencies_hz;
+    f["damping"] = s.flutter.damping;
+    f["gains"] = s.flutter.gains;
+  }
+  if (!s.metrics.is_default()) {
+    ojson& m = o["metrics"];
+    if (s.metrics.discard_s) m["discard_s"] = *s.metrics.discard_s;
+    m["position_unit"] = s.metrics.position_unit;
+    m["track_pitch_um"] = s.metrics.track_pitch_um;
+  }
   o["actuator"]["saturation_a"] = s.actuator_saturation_a;
   o["record"]["signals"] = s.record.signals;
   o["record"]["decimation"] = s.record.decimation;

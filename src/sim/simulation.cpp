@@ -142,11 +142,16 @@ void run_pass(const SimulationSpec& spec, std::vector<LoopRun>& runs,
   SignalGenerator gin(spec.input_disturbance, fs, spec.seed, "input_disturbance");
   SignalGenerator gmeas(spec.measurement, fs, spec.seed, "measurement");
   SignalGenerator gref(spec.reference, fs, spec.seed, "reference");
+  const int sub = spec.plant.substeps;
+  const bool has_fast = !spec.fast_input.empty();
+  SignalGenerator gfast;
+  if (has_fast) gfast = SignalGenerator(spec.fast_input, fs * sub, spec.seed, "fast_input");
+  std::vector<double> fast(has_fast ? static_cast<std::size_t>(kBlock * sub) : 0);
   std::vector<SimEvent> events = spec.events;
   std::stable_sort(events.begin(), events.end(),
                    [](const SimEvent& a, const SimEvent& b) { return a.tick < b.tick; });
   std::vector<double> d(kBlock), m(kBlock), r(kBlock), be(kBlock), bu(kBlock), bw(kBlock),
-      bs(kBlock), by(kBlock);
+      bs(kBlock), by(kBlock), mn(kBlock), bp(kBlock);
   const RecordSpec& rec = spec.record;
   const bool stream = static_cast<bool>(spec.on_block);
   const std::int64_t tail_from = spec.ticks / 2;
@@ -199,7 +204,9 @@ void run_pass(const SimulationSpec& spec, std::vector<LoopRun>& runs,
     gin.fill(ds);
     gmeas.fill(ms);
     gref.fill(rs);
+    if (has_fast) gfast.fill(std::span<double>(fast.data(), static_cast<std::size_t>(n * sub)));
     ms[0] += outlier;
+    if (stream) std::copy(ms.begin(), ms.end(), mn.begin());  // the PES's sensor-side part
     for (std::int64_t i = 0; i < n && k0 + i < dropout_until; ++i) {
       ms[static_cast<std::size_t>(i)] = std::numeric_limits<double>::quiet_NaN();
     }
@@ -215,8 +222,9 @@ void run_pass(const SimulationSpec& spec, std::vector<LoopRun>& runs,
       const std::int64_t done = std::visit(
           [&](auto& l) {
             was_running = l.running;
-            const std::int64_t c = run_block(l, k0, n, d.data(), m.data(),
-                                             spec.reference.empty() ? nullptr : r.data(), out);
+            const std::int64_t c =
+                run_block(l, k0, n, d.data(), m.data(), spec.reference.empty() ? nullptr : r.data(),
+                          out, has_fast ? fast.data() : nullptr);
             if (was_running && !l.running) {
               res.status = RunStatus::kDiverged;
               res.diverged_at_s = static_cast<double>(l.diverged_tick) / fs;
@@ -255,6 +263,8 @@ void run_pass(const SimulationSpec& spec, std::vector<LoopRun>& runs,
         v.w_a = {bw.data(), sz};
         v.s = {bs.data(), sz};
         v.y_um = {by.data(), sz};
+        for (std::size_t i = 0; i < sz; ++i) bp[i] = be[i] + mn[i];
+        v.pes_um = {bp.data(), sz};
         spec.on_block(v);
       }
     }
@@ -355,6 +365,11 @@ std::vector<std::string> find_simulation_problems(const SimulationSpec& spec) {
          {std::pair{&spec.input_disturbance, "input_disturbance"},
           std::pair{&spec.measurement, "measurement"}, std::pair{&spec.reference, "reference"}}) {
       for (auto& msg : find_signal_problems(*sig, fs, name)) out.push_back(msg);
+    }
+    if (p.substeps >= 1) {
+      for (auto& msg : find_signal_problems(spec.fast_input, fs * p.substeps, "fast_input")) {
+        out.push_back(msg);
+      }
     }
   }
   if (!(std::isfinite(spec.sensor.resolution_um) && spec.sensor.resolution_um >= 0)) {

@@ -80,6 +80,50 @@ struct RepeatableSplit {
 [[nodiscard]] RepeatableSplit repeatable_split(std::span<const double> x, SampleRange r,
                                                const RecordGeometry& g);
 
+/// The IEEJ HDD benchmark's repeatable / non-repeatable split of a position error signal (PES)
+/// over whole revolutions (DESIGN.md section 6, docs/results.md). The samples k <
+/// discard_samples are dropped; the rest is cut into whole revolutions of `sectors` samples
+/// (sector j = position within the revolution of the kept samples, j = (k - discard) mod
+/// sectors); a trailing part revolution is not used. With R revolutions:
+///   RPE[j] = mean over the R revolutions of PES at sector j;  NRPE = PES - RPE;
+///   rpe_pp = max_j RPE[j] - min_j RPE[j];
+///   nrpe_3sigma = 3 sqrt(mean over j of the sample variance (divisor R - 1) of PES at j);
+///   pes_3sigma = 3 x the sample standard deviation (divisor R sectors - 1) of the PES used.
+/// A "revolution" is the metrics' repeat window (P samples = Q disturbance periods, Q = 1 when
+/// fs/f0 is a whole number, as on a disk with one sample per servo sector).
+struct RepeatableMetrics {
+  std::int64_t sectors = 0;          ///< samples per revolution
+  std::int64_t discard_samples = 0;  ///< samples dropped at the start
+  std::int64_t revolutions = 0;      ///< whole revolutions used
+  std::vector<double> rpe;           ///< RPE per sector (sector 0 first)
+  double rpe_pp = 0;                 ///< max - min of the RPE
+  double nrpe_3sigma = 0;            ///< 3 sqrt(mean per-sector sample variance)
+  double pes_3sigma = 0;             ///< 3 x sample standard deviation of the PES used
+};
+
+/// The split above, streamed: add() takes the PES in order, block by block, and keeps one
+/// revolution and O(sectors) sums (per-sector running mean and sum of squared deviations,
+/// Welford's update at each completed revolution), so a long run keeps no record.
+class RepeatableAccumulator {
+ public:
+  /// Throws std::invalid_argument when sectors < 1 or discard_samples < 0.
+  RepeatableAccumulator(std::int64_t sectors, std::int64_t discard_samples);
+  void add(std::span<const double> pes);
+  [[nodiscard]] std::int64_t revolutions() const noexcept { return revolutions_; }
+  /// nullopt when fewer than 2 whole revolutions were kept (no sample variance).
+  [[nodiscard]] std::optional<RepeatableMetrics> finish() const;
+
+ private:
+  std::int64_t sectors_ = 0, discard_ = 0, seen_ = 0, revolutions_ = 0;
+  std::vector<double> current_, mean_, m2_;
+  std::int64_t filled_ = 0;
+};
+
+/// The same in one call on a whole record.
+[[nodiscard]] std::optional<RepeatableMetrics> repeatable_metrics(std::span<const double> pes,
+                                                                  std::int64_t sectors,
+                                                                  std::int64_t discard_samples);
+
 /// One-sided power spectral density by Welch's method: Hann window (periodic, as
 /// scipy.signal.get_window("hann")), 50 % overlap, each segment's mean removed, density scaling
 /// (x unit^2/Hz), as scipy.signal.welch with its defaults apart from nperseg. FFT: Eigen's FFT
@@ -141,6 +185,9 @@ struct ControllerMetrics {
   std::optional<double> u_peak_a;             ///< max |u| over the whole record
   std::optional<double> rpe_peak_to_peak_um;  ///< synchronous averaging window
   std::optional<double> nrpe_3sigma_um;
+  /// The IEEJ split of the PES over whole revolutions after the stated discard (set by the
+  /// scenario runner from the streamed PES; nullopt when not computed or too short).
+  std::optional<RepeatableMetrics> repeatable;
   std::int64_t steady_begin = 0;  ///< steady window, samples
   std::int64_t steady_end = 0;
 };

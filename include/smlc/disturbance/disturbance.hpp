@@ -53,6 +53,30 @@ struct RunoutTable {
   std::vector<double> samples;  ///< at least 2
 };
 
+/// A runout table of one value per sample (per servo sector on a disk: one PES sample per
+/// sector), repeated every values.size() samples: sample k takes values[k mod size], with no
+/// interpolation (the IEEJ benchmark's RRO table).
+struct SectorTable {
+  std::vector<double> values;  ///< at least 1
+};
+
+/// One second-order resonant filter of shaped noise: H(s) = 2 zeta w^2 / (s^2 + 2 zeta w s + w^2),
+/// w = 2 pi frequency_hz (unit gain at resonance), ZOH-discretised at the generator's rate and
+/// driven by gain x n[k], n unit white noise from stream `stream_id`.
+struct Resonance {
+  double frequency_hz = 1000.0;
+  double damping = 0.01;        ///< zeta, in (0, 1)
+  double gain = 0.0;            ///< the drive's standard deviation per sample (signal unit)
+  std::uint64_t stream_id = 0;  ///< random stream: seeded with derive_seed(seed, stream_id)
+};
+
+/// Shaped noise (disk flutter): the sum of independent resonant filters, each driven by its own
+/// white noise. Filter states start at zero. Output y[k] = C x[k] of each filter (a ZOH
+/// discretisation is strictly proper: y[k] depends on the drive up to k - 1).
+struct ShapedNoise {
+  std::vector<Resonance> filters;
+};
+
 /// Zero-mean Gaussian white noise, one independent value per controller sample.
 struct WhiteNoise {
   double std_dev = 0.0;         ///< standard deviation (signal unit)
@@ -65,8 +89,11 @@ struct SignalSpec {
   std::vector<CompositeSinusoid> sinusoids;
   std::vector<RunoutTable> runouts;
   std::vector<WhiteNoise> noises;
+  std::vector<SectorTable> sector_tables;  ///< not indexed by events
+  std::vector<ShapedNoise> shaped;         ///< not indexed by events
   [[nodiscard]] bool empty() const noexcept {
-    return sinusoids.empty() && runouts.empty() && noises.empty();
+    return sinusoids.empty() && runouts.empty() && noises.empty() && sector_tables.empty() &&
+           shaped.empty();
   }
   [[nodiscard]] int periodic_count() const noexcept {
     return static_cast<int>(sinusoids.size() + runouts.size());
@@ -108,7 +135,9 @@ class SignalGenerator {
   bool set_frequency(int index, double f0_hz) noexcept;
 
   [[nodiscard]] std::int64_t position() const noexcept { return k_; }
-  [[nodiscard]] bool empty() const noexcept { return periodic_.empty() && noise_.empty(); }
+  [[nodiscard]] bool empty() const noexcept {
+    return periodic_.empty() && noise_.empty() && tables_.empty() && resonators_.empty();
+  }
 
  private:
   struct Periodic {
@@ -129,6 +158,18 @@ class SignalGenerator {
     double std_dev = 0.0;
     PortableNormal normal;
   };
+  struct Table {
+    std::vector<double> values;
+    std::size_t pos = 0;
+  };
+  // One ZOH-discretised resonance: x+ = Phi x + g n, y = c x (2 states).
+  struct Resonator {
+    double phi[2][2] = {{0, 0}, {0, 0}};
+    double g[2] = {0, 0};
+    double c[2] = {0, 0};
+    double x[2] = {0, 0};
+    PortableNormal normal;
+  };
 
   static double waveform(const Periodic& c, std::uint64_t phase_u64) noexcept;
   static double waveform_rational(const Periodic& c, std::uint64_t r) noexcept;
@@ -140,6 +181,18 @@ class SignalGenerator {
   std::int64_t k_ = 0;
   std::vector<Periodic> periodic_;
   std::vector<Noise> noise_;
+  std::vector<Table> tables_;
+  std::vector<Resonator> resonators_;
 };
+
+/// The ZOH discretisation of one resonance at sample time dt: Phi (row-major 2x2), Gamma (for a
+/// unit drive) and C of the continuous realisation x = [position; velocity], A = [0 1; -w^2
+/// -2 zeta w], B = [0; 2 zeta w^2], C = [1 0]. Throws std::invalid_argument on a bad resonance.
+struct ResonatorMatrices {
+  double phi[2][2];
+  double gamma[2];
+  double c[2];
+};
+[[nodiscard]] ResonatorMatrices discretize_resonance(const Resonance& r, double dt);
 
 }  // namespace smlc

@@ -60,8 +60,47 @@ struct DisturbanceConfig {
   std::vector<double> harmonic_amplitudes_a{0.01, 0.005, 0.0025};
   std::vector<double> harmonic_phases_rad{0, 0, 0};
   double input_noise_std_a = 0;  ///< white noise on the input, A (standard deviation)
-  std::vector<double> rro_um;    ///< repeatable runout of the track over one period, um
+  /// The white input noise is drawn at the plant rate (one value per substep, the standard
+  /// deviation per plant sample) instead of once per controller sample.
+  bool input_noise_at_plant_rate = false;
+  std::vector<double> rro_um;  ///< repeatable runout of the track over one period, um
 };
+
+/// Runout at the sensor (keys runout.*): harmonics of the rotation (the disturbance's f0) and a
+/// table of one value per sector (per sample), added to the measurement and the PES.
+struct RunoutConfig {
+  std::vector<int> harmonic_orders;            ///< multiples of disturbance.f0_hz
+  std::vector<double> harmonic_amplitudes_um;  ///< peak amplitude of each, um
+  std::vector<double> harmonic_phases_rad;     ///< resolved (drawn from the seed if random)
+  bool random_phases = false;                  ///< phases drawn from stream kRunoutPhaseStream
+  std::vector<double> table_um;                ///< resolved: one value per sector, scaled, um
+  std::string table_file;                      ///< absolute path of the table's file ("": inline)
+  std::string table_variable = "RROSequence";  ///< the .mat variable / TOML key of the table
+  double table_scale = 1.0;                    ///< factor applied to the file's values
+  [[nodiscard]] bool empty() const noexcept { return harmonic_orders.empty() && table_um.empty(); }
+};
+
+/// Shaped noise (keys flutter.*): white noise through a sum of resonant filters.
+struct FlutterConfig {
+  std::string location = "sensor";  ///< sensor (um, at fs) | input (A, at the plant rate)
+  std::vector<double> frequencies_hz, damping, gains;
+  [[nodiscard]] bool empty() const noexcept { return frequencies_hz.empty(); }
+};
+
+/// The repeatable / non-repeatable metrics' discard and units (keys metrics.*).
+struct MetricsConfig {
+  std::optional<double> discard_s;   ///< none: the last half of the run in whole windows
+  std::string position_unit = "um";  ///< um | track: the unit the split is reported in
+  double track_pitch_um = 0;         ///< > 0: also reported in % of the track pitch
+  [[nodiscard]] bool is_default() const noexcept {
+    return !discard_s && position_unit == "um" && track_pitch_um == 0;
+  }
+};
+
+/// Stream id of the runout's random phases (derive_seed(seed, id)).
+inline constexpr std::uint64_t kRunoutPhaseStream = 3;
+/// Stream id of flutter filter i: kFlutterStreamBase + i.
+inline constexpr std::uint64_t kFlutterStreamBase = 16;
 
 struct SensorConfigS {
   double noise_std_um = 0;     ///< white measurement noise, um (standard deviation)
@@ -119,6 +158,9 @@ struct Scenario {
   PlantConfig plant;
   DisturbanceConfig disturbance;
   SensorConfigS sensor;
+  RunoutConfig runout;
+  FlutterConfig flutter;
+  MetricsConfig metrics;
   double actuator_saturation_a = 0;
   std::vector<ControllerConfig> controllers;  ///< in name order
   RecordConfig record;

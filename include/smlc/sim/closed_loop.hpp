@@ -230,15 +230,44 @@ struct ClosedLoop {
 
   /// One controller tick (steps 1-5 above). d: input disturbance at t_k (A); n: additive
   /// measurement signal at t_k (um; NaN = dropout); ref: q_d[k] (um).
-  TickValues tick(double d, double n, double ref) noexcept {
+  /// fast: null, or `substeps` values added to the plant input at the plant rate (force noise
+  /// and input-side shaped noise at Ts/substeps: value i over substep i).
+  /// A controller with step_substep(j) (a chain with blocks after it at the plant rate,
+  /// kernel/lti_controller.hpp) is asked for the command of substeps j = 1..substeps-1 (its
+  /// input e held); the actuator limit applies to each. Without it, u[k] is held over the
+  /// substeps (ZOH at the controller rate).
+  TickValues tick(double d, double n, double ref, const double* fast = nullptr) noexcept {
     const double q = plant.output();
     const double y = measure(q + n);
     const StepResult<double> r = controller.step(y - ref);
     double u = r.u;
     if (limit_a > 0) u = std::clamp(u, -limit_a, limit_a);
     const double applied = u + d;
-    for (int i = 0; i < substeps; ++i) plant.step(applied, plant_dt_s);
+    if constexpr (requires { controller.step_substep(1); }) {
+      plant.step(fast ? applied + fast[0] : applied, plant_dt_s);
+      for (int i = 1; i < substeps; ++i) {
+        double ui = command_of(controller.step_substep(i));
+        if (limit_a > 0) ui = std::clamp(ui, -limit_a, limit_a);
+        plant.step(fast ? ui + d + fast[i] : ui + d, plant_dt_s);
+      }
+    } else {
+      if (fast) {
+        for (int i = 0; i < substeps; ++i) plant.step(applied + fast[i], plant_dt_s);
+      } else {
+        for (int i = 0; i < substeps; ++i) plant.step(applied, plant_dt_s);
+      }
+    }
     return {q - ref, u, r.w, r.s, y, r.status};
+  }
+
+  /// The command of a step_substep() result (a StepResult or a plain value).
+  template <typename R>
+  static double command_of(const R& r) noexcept {
+    if constexpr (requires { r.u; }) {
+      return static_cast<double>(r.u);
+    } else {
+      return static_cast<double>(r);
+    }
   }
 
   /// Checks one tick's values: returns false (and records the cause) when the loop diverged.
@@ -266,16 +295,18 @@ struct BlockOutputs {
 };
 
 /// Runs ticks k0 .. k0 + n - 1 of one loop on block inputs d, meas (n values each; either may
-/// be null for zeros) and ref (null: q_d = 0). Stops at the first diverged tick; returns the
+/// be null for zeros) and ref (null: q_d = 0); fast: null, or n x substeps plant-rate input
+/// values (tick i's at fast + i substeps). Stops at the first diverged tick; returns the
 /// number of ticks completed (those whose values are valid; a diverged tick is not counted).
 /// Real-time: yes.
 template <PlantModel Plant, ControllerModel Controller>
 std::int64_t run_block(ClosedLoop<Plant, Controller>& loop, std::int64_t k0, std::int64_t n,
-                       const double* d, const double* meas, const double* ref,
-                       BlockOutputs& out) noexcept {
+                       const double* d, const double* meas, const double* ref, BlockOutputs& out,
+                       const double* fast = nullptr) noexcept {
   if (!loop.running) return 0;
   for (std::int64_t i = 0; i < n; ++i) {
-    const TickValues v = loop.tick(d ? d[i] : 0.0, meas ? meas[i] : 0.0, ref ? ref[i] : 0.0);
+    const TickValues v = loop.tick(d ? d[i] : 0.0, meas ? meas[i] : 0.0, ref ? ref[i] : 0.0,
+                                   fast ? fast + i * loop.substeps : nullptr);
     if (!loop.check(v, k0 + i)) return i;
     if (out.e_um) out.e_um[i] = v.e_um;
     if (out.u_a) out.u_a[i] = v.u_a;

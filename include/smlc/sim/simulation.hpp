@@ -87,6 +87,10 @@ struct BlockView {
   int controller = 0;
   std::int64_t first_tick = 0;
   std::span<const double> e_um, u_a, w_a, s, y_um;
+  /// The position error signal PES = e + n: the true error plus every sensor-side signal of
+  /// that tick (the measurement SignalSpec: runout, shaped and white sensor noise, a glitch),
+  /// before the quantiser and the sensor delay (what the IEEJ benchmark's metrics use).
+  std::span<const double> pes_um;
 };
 
 /// What happens at a tick (before that tick is computed).
@@ -126,6 +130,10 @@ struct SimulationSpec {
   SignalSpec input_disturbance;   ///< d[k], A, added to u after the actuator limit
   SignalSpec measurement;         ///< n[k], um, added to q before quantisation (sensor noise)
   SignalSpec reference;           ///< q_d[k], um (empty: 0, track following)
+  /// Added to the plant input at the plant rate fs x substeps, one value per substep (A): force
+  /// noise and input-side shaped noise at the fast rate (its own generator at that rate, seeded
+  /// with `seed`; empty: nothing, and the loop runs as without it, bit for bit).
+  SignalSpec fast_input;
   SensorConfig sensor{};
   ActuatorConfig actuator{};
   std::vector<ControllerSpec> controllers;
