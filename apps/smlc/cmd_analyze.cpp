@@ -12,6 +12,7 @@
 #include "commands.hpp"
 #include "scenario_cli.hpp"
 #include "smlc/analysis/convergence.hpp"
+#include "smlc/analysis/convergence_json.hpp"
 #include "smlc/control/validate.hpp"
 #include "smlc/plant/builtin.hpp"
 #include "smlc/scenario/run.hpp"
@@ -78,14 +79,7 @@ void run_analyze_scenario(const AnalyzeOptions& o) {
     };
     const analysis::ConvergenceReport r = analysis::analyze_convergence(in);
     if (o.json) {
-      all[c.name] = {{"verdict", analysis::to_string(r.verdict)},
-                     {"convergence_factor", r.exact.factor_per_period},
-                     {"phase_limit_hz", std::isfinite(r.frequency.phase_limit_hz)
-                                            ? nlohmann::json(r.frequency.phase_limit_hz)
-                                            : nlohmann::json(nullptr)},
-                     {"rational_approximation", r.exact.rational_approximation},
-                     {"hints", r.hints},
-                     {"notes", r.notes}};
+      all[c.name] = nlohmann::json::parse(analysis::report_json(r));
     } else {
       std::cout << "controller " << c.name << ":\n" << analysis::format_report(r) << "\n";
     }

@@ -1,7 +1,6 @@
 // smlc run FILE [--out DIR] [--set k=v]... : one scenario (each of its [[runs]]), the results
 // contract, a table.
 #include <iostream>
-#include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "scenario_cli.hpp"
@@ -104,33 +103,11 @@ void add_run_command(CLI::App& app) {
     }
     // Runs: DIR/<run>/ each with the results contract; DIR/summary.json lists them, each with
     // its overrides, its folder, its resolved config and its controllers (DESIGN.md section 6).
-    using ojson = nlohmann::ordered_json;
-    ojson top;
-    ojson list = ojson::array();
+    std::vector<std::string> summaries;
     for (const scenario::Scenario& s : runs) {
-      const scenario::RunOutput out = run_one(s, dir / s.run, *opt);
-      ojson one = ojson::parse(io::summary_json(out));
-      if (top.empty()) {
-        top["scenario"] = s.name;
-        for (const char* k : {"smlc_version", "schema_version", "seed"}) {
-          if (one.contains(k)) top[k] = one[k];
-        }
-      }
-      ojson entry;
-      entry["name"] = s.run;
-      for (const auto& r : loaded.runs) {
-        if (r.name == s.run) entry["overrides"] = r.set;
-      }
-      entry["folder"] = s.run;
-      for (auto it = one.begin(); it != one.end(); ++it) {
-        if (it.key() != "scenario" && it.key() != "smlc_version" && it.key() != "schema_version") {
-          entry[it.key()] = it.value();
-        }
-      }
-      list.push_back(entry);
+      summaries.push_back(io::summary_json(run_one(s, dir / s.run, *opt)));
     }
-    top["runs"] = list;
-    io::write_file_atomic(dir / "summary.json", top.dump(2) + "\n");
+    io::write_file_atomic(dir / "summary.json", io::runs_summary_json(loaded.runs, summaries));
     std::cout << "wrote " << dir.string() << "/summary.json (" << runs.size() << " runs)\n";
   });
 }

@@ -130,15 +130,8 @@ std::string summary_json(const scenario::RunOutput& run) {
   return o.dump(2) + "\n";
 }
 
-namespace {
-
-struct Column {
-  std::string name;
-  const std::vector<double>* data;
-};
-
-std::vector<Column> columns(const scenario::RunOutput& run) {
-  std::vector<Column> cols;
+std::vector<TimeseriesColumn> timeseries_columns(const scenario::RunOutput& run) {
+  std::vector<TimeseriesColumn> cols;
   for (std::size_t i = 0; i < run.controllers.size(); ++i) {
     const auto& c = run.controllers[i];
     const sim::Trace& t = run.sim.controllers[i].trace;
@@ -153,7 +146,32 @@ std::vector<Column> columns(const scenario::RunOutput& run) {
   return cols;
 }
 
-}  // namespace
+std::string runs_summary_json(const std::vector<scenario::RunSpec>& runs,
+                              const std::vector<std::string>& run_summaries) {
+  ojson top;
+  ojson list = ojson::array();
+  for (std::size_t i = 0; i < runs.size() && i < run_summaries.size(); ++i) {
+    ojson one = ojson::parse(run_summaries[i]);
+    if (top.empty()) {
+      top["scenario"] = one["scenario"];
+      for (const char* k : {"smlc_version", "schema_version", "seed"}) {
+        if (one.contains(k)) top[k] = one[k];
+      }
+    }
+    ojson entry;
+    entry["name"] = runs[i].name;
+    entry["overrides"] = runs[i].set;
+    entry["folder"] = runs[i].name;
+    for (auto it = one.begin(); it != one.end(); ++it) {
+      if (it.key() != "scenario" && it.key() != "smlc_version" && it.key() != "schema_version") {
+        entry[it.key()] = it.value();
+      }
+    }
+    list.push_back(entry);
+  }
+  top["runs"] = list;
+  return top.dump(2) + "\n";
+}
 
 namespace {
 
@@ -161,7 +179,7 @@ namespace {
 // held in memory whole when it goes to a file).
 template <typename Emit>
 void timeseries_rows(const scenario::RunOutput& run, Emit&& emit) {
-  const auto cols = columns(run);
+  const auto cols = timeseries_columns(run);
   std::string out = "t_s";
   for (const auto& c : cols) {
     out += ',';

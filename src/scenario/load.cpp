@@ -1447,11 +1447,15 @@ LoadResult load_scenario(const fs::path& file, const LoadOptions& options) {
                             file.extension() == ".json");
 }
 
-RunsLoadResult load_scenario_runs(const fs::path& file, const LoadOptions& options) {
+namespace {
+
+// Every run of a scenario: `load(options)` loads the source with the options given.
+template <typename Load>
+RunsLoadResult load_runs_with(const LoadOptions& options, const Load& load) {
   RunsLoadResult out;
   LoadOptions base_options = options;
   base_options.run.clear();
-  LoadResult base = load_scenario(file, base_options);
+  LoadResult base = load(base_options);
   out.problems = base.problems;
   if (!base.ok()) return out;
   if (base.scenario->runs.empty()) {
@@ -1466,7 +1470,7 @@ RunsLoadResult load_scenario_runs(const fs::path& file, const LoadOptions& optio
   for (const RunSpec& spec : base.scenario->runs) {
     LoadOptions o = options;
     o.run = spec.name;
-    LoadResult r = load_scenario(file, o);
+    LoadResult r = load(o);
     for (ScenarioProblem& p : r.problems) {
       // A problem of the file itself shows once, not once per run.
       ScenarioProblem without = p;
@@ -1482,6 +1486,20 @@ RunsLoadResult load_scenario_runs(const fs::path& file, const LoadOptions& optio
   }
   if (!failed) out.scenarios = std::move(runs);
   return out;
+}
+
+}  // namespace
+
+RunsLoadResult load_scenario_runs(const fs::path& file, const LoadOptions& options) {
+  return load_runs_with(options, [&](const LoadOptions& o) { return load_scenario(file, o); });
+}
+
+RunsLoadResult load_scenario_runs_text(const std::string& text, const std::string& file_label,
+                                       const fs::path& base_dir, const LoadOptions& options,
+                                       bool json) {
+  return load_runs_with(options, [&](const LoadOptions& o) {
+    return load_scenario_text(text, file_label, base_dir, o, json);
+  });
 }
 
 }  // namespace smlc::scenario

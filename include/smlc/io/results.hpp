@@ -6,6 +6,7 @@
 /// bytes (no dates, no wall times, no paths but the configured ones). Real-time: no.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "smlc/scenario/run.hpp"
 
@@ -16,6 +17,21 @@ inline constexpr int kSchemaVersion = 1;
 /// summary.json text (2-space indent, keys in contract order, numbers in shortest round-trip
 /// form, NaN/inf as null).
 [[nodiscard]] std::string summary_json(const scenario::RunOutput& run);
+/// One column of timeseries.csv (and of the .mat): its name and the recorded trace (shorter
+/// than t_s when the controller diverged).
+struct TimeseriesColumn {
+  std::string name;  ///< e_<name>_um, u_<name>_a, w_<name>_a, s_<name>_um_per_s, y_<name>_um
+  const std::vector<double>* data;
+};
+/// The columns after t_s, in file order (per controller, the recorded signals in
+/// record.signals order; w for learning controllers only). Pointers into `run`.
+[[nodiscard]] std::vector<TimeseriesColumn> timeseries_columns(const scenario::RunOutput& run);
+/// The summary.json of a scenario with [[runs]]: scenario, smlc_version, schema_version and
+/// seed of the first run, then `runs`, each {name, overrides, folder, and the run's own
+/// summary.json without its scenario, smlc_version and schema_version}. `run_summaries` are
+/// the runs' summary_json() texts, in the order of `runs`.
+[[nodiscard]] std::string runs_summary_json(const std::vector<scenario::RunSpec>& runs,
+                                            const std::vector<std::string>& run_summaries);
 /// timeseries.csv: t_s, then per controller e_<name>_um, u_<name>_a, w_<name>_a (learning), and
 /// s_<name>_um_per_s, y_<name>_um when recorded; cells after a divergence are empty.
 [[nodiscard]] std::string timeseries_csv(const scenario::RunOutput& run);

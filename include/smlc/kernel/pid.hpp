@@ -89,6 +89,14 @@ class PidController {
   [[nodiscard]] const PidConfig& config() const noexcept { return cfg_; }
   [[nodiscard]] const SlidingSurface<Scalar>& surface() const noexcept { return surface_; }
   [[nodiscard]] SlidingSurface<Scalar>& surface() noexcept { return surface_; }
+  /// u and s of the last good sample (held on a non-finite input), for saving the state.
+  [[nodiscard]] Scalar u_hold() const noexcept { return u_hold_; }
+  [[nodiscard]] Scalar s_hold() const noexcept { return s_hold_; }
+  /// Restores the held u and s (with surface(), the whole state). Real-time: yes.
+  void set_holds(Scalar u_hold, Scalar s_hold) noexcept {
+    u_hold_ = u_hold;
+    s_hold_ = s_hold;
+  }
 
  private:
   using Mask = lanes::mask_t<Scalar>;

@@ -218,6 +218,13 @@ struct RunsLoadResult {
 /// Loads the file and each of its runs (validating every one). Never throws for bad input.
 [[nodiscard]] RunsLoadResult load_scenario_runs(const std::filesystem::path& file,
                                                 const LoadOptions& options = {});
+/// The same from text (as load_scenario_text: `file_label` names it in messages, `base_dir`
+/// resolves plant.file; JSON when `json`).
+[[nodiscard]] RunsLoadResult load_scenario_runs_text(const std::string& text,
+                                                     const std::string& file_label,
+                                                     const std::filesystem::path& base_dir,
+                                                     const LoadOptions& options = {},
+                                                     bool json = false);
 
 /// The resolved configuration as JSON text (the `config` of summary.json, keys in table order,
 /// numbers in shortest round-trip form) and as TOML text (a scenario file). Both reload to the
