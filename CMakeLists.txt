@@ -16,6 +16,8 @@ option(SMLC_NATIVE "Tune for the build machine (-march=native); the result may n
 option(SMLC_BUILD_TESTS "Build the tests" ON)
 option(SMLC_BUILD_BENCH "Build the benchmarks" ON)
 option(SMLC_BUILD_EXAMPLES "Build the examples" ON)
+# SMLC_BUILD_PYTHON (the `smlc` Python module, issue 16) is declared in cmake/SmlcPython.cmake:
+# ON where pybind11 is found, OFF in the sanitizer build.
 
 include(GNUInstallDirs)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
@@ -76,6 +78,8 @@ set_target_properties(smlc_cli PROPERTIES OUTPUT_NAME smlc)
 target_link_libraries(smlc_cli PRIVATE smlc_lib smlc_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(smlc_cli PRIVATE SMLC_VERSION="${PROJECT_VERSION}"
                            SMLC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+include(SmlcPython)  # issue 16: before tests/, which runs the module's pytest suite
 
 if(SMLC_BUILD_TESTS)
   enable_testing()

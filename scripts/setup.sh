@@ -14,6 +14,8 @@ packages=(
   clang-14 libclang-rt-14-dev
   # oracles and plots
   python3 python3-numpy python3-scipy python3-matplotlib octave octave-control
+  # the Python package (issue 16): pybind11, the headers, pytest, and the venv install
+  pybind11-dev python3-dev python3-pytest python3-setuptools python3-wheel python3-venv
   # running file-permission tests as an unprivileged user
   util-linux
 )

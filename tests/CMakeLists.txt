@@ -40,3 +40,22 @@ add_test(NAME docs_examples
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_examples.py ${PROJECT_SOURCE_DIR}
                  $<TARGET_FILE:smlc_cli>)
 set_tests_properties(docs_examples PROPERTIES LABELS docs TIMEOUT 600)
+
+# The Python module's pytest suite (issue 16): one ctest per python/tests/test_*.py, with the
+# module from the build tree, Debian's pytest, and a temporary folder of its own in the build
+# tree. Not in the sanitizer build (SMLC_BUILD_PYTHON is off there: see cmake/SmlcPython.cmake).
+if(SMLC_BUILD_PYTHON)
+  file(GLOB smlc_py_tests CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/tests/test_*.py)
+  foreach(t ${smlc_py_tests})
+    get_filename_component(name ${t} NAME_WE)
+    add_test(NAME python_${name}
+             COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                     --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest/${name} ${t})
+    set_tests_properties(python_${name} PROPERTIES LABELS python TIMEOUT 900 ENVIRONMENT
+      "PYTHONPATH=${SMLC_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1;SMLC_CLI=$<TARGET_FILE:smlc_cli>;SMLC_SOURCE_DIR=${PROJECT_SOURCE_DIR};SMLC_BINARY_DIR=${PROJECT_BINARY_DIR}")
+  endforeach()
+  # The fresh-venv install builds the module again (minutes on a small machine): label slow.
+  if(TEST python_test_install)
+    set_tests_properties(python_test_install PROPERTIES LABELS "python;slow" RUN_SERIAL TRUE)
+  endif()
+endif()
