@@ -46,6 +46,7 @@ set_tests_properties(docs_examples PROPERTIES LABELS docs TIMEOUT 600)
 # tree. Not in the sanitizer build (SMLC_BUILD_PYTHON is off there: see cmake/SmlcPython.cmake).
 if(SMLC_BUILD_PYTHON)
   file(GLOB smlc_py_tests CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/tests/test_*.py)
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/pytest)  # pytest makes --basetemp, not its parent
   foreach(t ${smlc_py_tests})
     get_filename_component(name ${t} NAME_WE)
     add_test(NAME python_${name}
