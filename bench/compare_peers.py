@@ -62,6 +62,15 @@ def smlc_rates(bench):
     return rates["BM_ClosedLoopPd"], rates["BM_ClosedLoopSmlc"]
 
 
+def read_workload(path):
+    """The workload smlc_bench --export-workload wrote, its matrices and signals as arrays."""
+    with open(path) as f:
+        w = json.load(f)
+    for key in ("A", "B", "C", "D", "d", "e_pd", "e_smlc"):
+        w[key] = np.asarray(w[key], dtype=float)
+    return w
+
+
 def closed_loop_pd(w):
     """State space from d to e of plant + PD: u[k] = -K((e[k] - e[k-1]) fs + Lambda e[k])."""
     a, b, c = w["A"], w["B"], w["C"]
@@ -186,13 +195,9 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "workload.json")
         run_smlc_bench(args.bench, ["--export-workload=" + path, "--export-ticks=%d" % args.ticks])
-        with open(path) as f:
-            w = json.load(f)
-        for key in ("A", "B", "C", "D"):
-            w[key] = np.asarray(w[key], dtype=float)
-        w["d"] = np.asarray(w["d"], dtype=float)
-        e_pd = np.asarray(w["e_pd"], dtype=float)
-        e_smlc = np.asarray(w["e_smlc"], dtype=float)
+        w = read_workload(path)
+        e_pd = w["e_pd"]
+        e_smlc = w["e_smlc"]
         n = len(w["d"])
         print("workload: VCM %d states at %.0f Hz, %d samples, PD K=%g Lambda=%g, "
               "SMLC N=%d KL=%g" % (w["A"].shape[0], w["sample_rate_hz"], n, w["pd"]["K"],

@@ -46,6 +46,12 @@ set_tests_properties(docs_examples PROPERTIES LABELS docs TIMEOUT 600)
 # tree. Not in the sanitizer build (SMLC_BUILD_PYTHON is off there: see cmake/SmlcPython.cmake).
 if(SMLC_BUILD_PYTHON)
   file(GLOB smlc_py_tests CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/tests/test_*.py)
+  # The fresh-venv install (python/tests/test_install.py) builds the whole library again through
+  # setup.py: opt-in (SMLC_TEST_PYTHON_INSTALL=ON), label slow.
+  option(SMLC_TEST_PYTHON_INSTALL "Run the fresh-venv pip install test of the Python package" OFF)
+  if(NOT SMLC_TEST_PYTHON_INSTALL)
+    list(FILTER smlc_py_tests EXCLUDE REGEX "/test_install\\.py$")
+  endif()
   file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/pytest)  # pytest makes --basetemp, not its parent
   foreach(t ${smlc_py_tests})
     get_filename_component(name ${t} NAME_WE)
@@ -55,7 +61,6 @@ if(SMLC_BUILD_PYTHON)
     set_tests_properties(python_${name} PROPERTIES LABELS python TIMEOUT 900 ENVIRONMENT
       "PYTHONPATH=${SMLC_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1;SMLC_CLI=$<TARGET_FILE:smlc_cli>;SMLC_SOURCE_DIR=${PROJECT_SOURCE_DIR};SMLC_BINARY_DIR=${PROJECT_BINARY_DIR}")
   endforeach()
-  # The fresh-venv install builds the module again (minutes on a small machine): label slow.
   if(TEST python_test_install)
     set_tests_properties(python_test_install PROPERTIES LABELS "python;slow" RUN_SERIAL TRUE)
   endif()
