@@ -37,7 +37,13 @@ StateSpace loop_system(const StateSpace& plant, const PidConfig& c, int sensor_d
                        Response which) {
   const double dt = plant.dt();
   if (!(dt > 0)) throw std::invalid_argument("loop_system: the plant must be discrete");
-  const StateSpace ctl = pid_controller_ss(c, dt);
+  return loop_system(plant, pid_controller_ss(c, dt), sensor_delay_samples, which);
+}
+
+StateSpace loop_system(const StateSpace& plant, const StateSpace& ctl, int sensor_delay_samples,
+                       Response which) {
+  const double dt = plant.dt();
+  if (!(dt > 0)) throw std::invalid_argument("loop_system: the plant must be discrete");
   StateSpace feedback_path = ctl;
   if (sensor_delay_samples > 0) {
     feedback_path = series(discrete_delay(sensor_delay_samples, dt), ctl);

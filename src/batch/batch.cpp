@@ -470,6 +470,13 @@ std::vector<std::string> find_batch_problems(const BatchSpec& spec) {
   // Each run is checked as the simulation it stands for; what all runs share (rate, length,
   // signals, sensor, actuator, recording, bound) is reported once, from run 0.
   for (std::size_t i = 0; i < spec.runs.size(); ++i) {
+    const sim::ControllerKind kind = spec.runs[i].controller.kind;
+    if (kind != sim::ControllerKind::kPid && kind != sim::ControllerKind::kSmlc) {
+      out.push_back("runs[" + std::to_string(i) +
+                    "]: controller.kind: the batched engine runs pd/pid and smlc controllers "
+                    "(an lti chain or a learning plug-in runs in the simulator)");
+      continue;
+    }
     sim::SimulationSpec s = as_simulation(spec, i);
     for (const std::string& m : sim::find_simulation_problems(s)) {
       const bool own = m.rfind("plant", 0) == 0 || m.rfind("controllers", 0) == 0;

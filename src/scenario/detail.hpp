@@ -59,5 +59,38 @@ struct KeyAccess {
 /// s.metrics, reading table files, and reports every problem through k.error. Needs
 /// s.sample_rate_hz, s.seed and s.disturbance.f0_hz resolved.
 void build_sensor_side(const KeyAccess& k, Scenario& s);
+/// What a part's loader file needs of the loader (load.cpp adapts its Loader to it): values of
+/// keys that were given with the right type, and problems placed at their key's position.
+class LoaderAccess {
+ public:
+  virtual ~LoaderAccess() = default;
+  /// The value of a key given with the right type (nullptr: absent, or already reported).
+  [[nodiscard]] virtual const nlohmann::json* usable(const std::string& key) const = 0;
+  [[nodiscard]] virtual bool given(const std::string& key) const = 0;
+  virtual void add(const std::string& key, const std::string& value, const std::string& message,
+                   Problem::Severity severity = Problem::Severity::kError) = 0;
+  /// The folder relative paths are resolved against.
+  [[nodiscard]] virtual const std::filesystem::path& base() const = 0;
+};
+
+// --- feedback blocks, lti controllers and the learning plug-in (load_lti.cpp)
+
+/// A block's keys under `prefix` ("blocks.n1", or "controllers.pid" for an lti controller's own
+/// block), with every problem of its own keys reported.
+BlockConfig read_block(LoaderAccess& L, const std::string& prefix, const std::string& name,
+                       double sample_rate_hz);
+/// An lti controller's keys (type, its own block, filters).
+void read_lti_controller(LoaderAccess& L, ControllerConfig& c, double sample_rate_hz);
+/// The plug-in keys of an smlc* controller (feedback, learn_from, inject) and the rules they
+/// put on K, Lambda and Gamma. Returns true when the controller is a plug-in.
+bool read_plugin_keys(LoaderAccess& L, ControllerConfig& c);
+/// The checks that need the whole scenario: filters and feedback name existing tables, every
+/// block discretises at its rate, below Nyquist, stable, its rate dividing the plant's.
+void check_feedback_blocks(LoaderAccess& L, const Scenario& s);
+/// The closed loop of an lti controller (or a plug-in's feedback) on the scenario's plant,
+/// lifted exactly to Ts (analysis::lifted_loop): an error when a pole is outside the unit circle.
+void check_feedback_loop(LoaderAccess& L, const Scenario& s, const ControllerConfig& c);
+/// Whether a [controllers.<name>] table is an lti controller (its `type` is "lti").
+bool is_lti_table(const nlohmann::json& table);
 
 }  // namespace smlc::scenario::detail

@@ -8,6 +8,9 @@
 #include "smlc/control/problem.hpp"
 
 namespace smlc::scenario {
+
+void add_controller_block_keys(std::vector<KeySpec>& k);
+
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -360,6 +363,7 @@ std::vector<KeySpec> build_table() {
   };
   common("controllers.<pd*>.");
   common("controllers.<smlc*>.");
+  add_controller_block_keys(k);
   // --- [[events]]: applied before the tick they fall on (messages number them from 1)
   k.push_back({"events[].kind",
                T::kString,
@@ -414,6 +418,125 @@ std::vector<KeySpec> build_table() {
   return k;
 }
 
+}  // namespace
+
+// The keys of the feedback blocks (docs/controller.md): an lti controller's own block
+// (controllers.<lti>.*), the [blocks.<name>] tables its filters name, and the learning
+// plug-in's keys of an smlc* controller.
+void add_controller_block_keys(std::vector<KeySpec>& k) {
+  using T = KeyType;
+  auto key = [](std::string_view prefix, std::string_view leaf) {
+    static std::deque<std::string> storage;  // deque: elements never move (views stay valid)
+    storage.push_back(std::string(prefix) + std::string(leaf));
+    return std::string_view(storage.back());
+  };
+  const std::string_view smlc = "controllers.<smlc*>.";
+  k.push_back({key(smlc, "feedback"), T::kString, "-", "\"\" (u = w~ - K s - Q sgn s)",
+               "the learning plug-in: the name of an lti controller of this file whose C(z) is "
+               "the feedback, u = w~ - C(z) e - Q sgn(s) (K is then not given)"});
+  k.push_back({key(smlc, "learn_from"),
+               T::kString,
+               "-",
+               "\"surface\"",
+               "with feedback: what drives the learning: surface (s of Eq. 8 from Lambda, Gamma) "
+               "or feedback (s = the output of the blocks before the injection point, C e)",
+               -kInf,
+               kInf,
+               false,
+               {"surface", "feedback"}});
+  k.push_back({key(smlc, "inject"),
+               T::kString,
+               "-",
+               "\"plant_input\"",
+               "with feedback: where w~ - Q sgn(s) enters: plant_input (after the whole chain) or "
+               "before_filters (after the controller's own block, through its filters)",
+               -kInf,
+               kInf,
+               false,
+               {"plant_input", "before_filters"}});
+  const std::string_view lti = "controllers.<lti>.";
+  k.push_back({key(lti, "type"),
+               T::kString,
+               "-",
+               "",
+               "required for a controller whose name starts with neither pd nor smlc: lti, the "
+               "feedback u = -C(z) e of the block below followed by its filters",
+               -kInf,
+               kInf,
+               false,
+               {"lti"}});
+  k.push_back({key(lti, "filters"), T::kStringArray, "-", "[]",
+               "names of [blocks.<name>] tables applied in series after the controller's own "
+               "block, in this order"});
+  for (const std::string_view pre : {lti, std::string_view("blocks.<name>.")}) {
+    k.push_back({key(pre, "design"),
+                 T::kString,
+                 "-",
+                 "",
+                 "the block (required): ss (A, B, C, D), tf (num, den), file (A, B, C, D or num, "
+                 "den from a .toml, .json or .mat), gain (k), pid, notch, peak, lead_lag, "
+                 "lowpass",
+                 -kInf,
+                 kInf,
+                 false,
+                 {"ss", "tf", "file", "gain", "pid", "notch", "peak", "lead_lag", "lowpass"}});
+    k.push_back({key(pre, "A"), T::kMatrix, "-", "", "ss: state matrix"});
+    k.push_back({key(pre, "B"), T::kMatrix, "-", "", "ss: input matrix (one column)"});
+    k.push_back({key(pre, "C"), T::kMatrix, "-", "", "ss: output matrix (one row)"});
+    k.push_back({key(pre, "D"), T::kMatrix, "-", "[[0]]", "ss: feedthrough"});
+    k.push_back({key(pre, "num"), T::kFloatArray, "-", "", "tf: numerator, highest power first"});
+    k.push_back({key(pre, "den"), T::kFloatArray, "-", "", "tf: denominator, highest power first"});
+    k.push_back({key(pre, "dt_s"), T::kFloat, "s", "0",
+                 "ss, tf, file: 0 = continuous (discretised by method), else the block's own "
+                 "sample time 1/rate_hz",
+                 0});
+    k.push_back({key(pre, "file"), T::kString, "-", "",
+                 "file: path (relative to the scenario) of a .toml/.json with A, B, C, D or "
+                 "num, den (and dt_s), or a .mat holding those variables"});
+    k.push_back({key(pre, "k"), T::kFloat, "-", "1", "gain: the static gain"});
+    k.push_back({key(pre, "kp"), T::kFloat, "A/um", "0",
+                 "pid: proportional gain of kp + ki/s + kd s/(tf_s s + 1)"});
+    k.push_back({key(pre, "ki"), T::kFloat, "A/(um s)", "0", "pid: integral gain"});
+    k.push_back({key(pre, "kd"), T::kFloat, "A s/um", "0", "pid: derivative gain"});
+    k.push_back({key(pre, "tf_s"), T::kFloat, "s", "0",
+                 "pid: derivative filter time constant (> 0 when kd != 0)", 0});
+    k.push_back({key(pre, "frequency_hz"), T::kFloat, "Hz", "",
+                 "notch, peak: centre frequency (below the block's Nyquist rate_hz/2)", 0, kInf,
+                 true});
+    k.push_back({key(pre, "zeta_num"), T::kFloat, "-", "",
+                 "notch: numerator damping (depth zeta_num/zeta_den at the centre)", 0});
+    k.push_back({key(pre, "zeta_den"), T::kFloat, "-", "", "notch: denominator damping (width)", 0,
+                 kInf, true});
+    k.push_back({key(pre, "zeta"), T::kFloat, "-", "0.7071067811865476 (lowpass)",
+                 "peak: damping; lowpass (order 2): damping", 0, kInf, true});
+    k.push_back(
+        {key(pre, "gain"), T::kFloat, "-", "1",
+         "peak: gain at the centre (> 0); lead_lag: the gain of gain (s/wz + 1)/(s/wp + 1)"});
+    k.push_back({key(pre, "zero_hz"), T::kFloat, "Hz", "", "lead_lag: the zero", 0, kInf, true});
+    k.push_back({key(pre, "pole_hz"), T::kFloat, "Hz", "", "lead_lag: the pole", 0, kInf, true});
+    k.push_back(
+        {key(pre, "cutoff_hz"), T::kFloat, "Hz", "", "lowpass: the cut-off", 0, kInf, true});
+    k.push_back({key(pre, "order"), T::kInt, "-", "1", "lowpass: 1 or 2", 1, 2});
+    k.push_back({key(pre, "method"),
+                 T::kString,
+                 "-",
+                 "\"tustin\"",
+                 "discretisation of a continuous block (c2d): zoh, tustin, matched",
+                 -kInf,
+                 kInf,
+                 false,
+                 {"zoh", "tustin", "matched"}});
+    k.push_back({key(pre, "prewarp_hz"), T::kFloat, "Hz", "frequency_hz (notch, peak), else 0",
+                 "tustin: the frequency where the discretisation is exact (0 = none)", 0});
+    k.push_back({key(pre, "rate_hz"), T::kFloat, "Hz", "sample_rate_hz",
+                 "the block's own rate: sample_rate_hz times an integer m that divides "
+                 "plant.substeps (the block runs at Ts/m)",
+                 0, kInf, true});
+  }
+}
+
+namespace {
+
 std::string_view last_component(std::string_view key) {
   const auto dot = key.rfind('.');
   return dot == std::string_view::npos ? key : key.substr(dot + 1);
@@ -432,6 +555,12 @@ std::string generic_key(std::string_view key) {
     if (close == std::string_view::npos) return std::string(key);
     return std::string(arr) + std::string(key.substr(close));
   }
+  constexpr std::string_view kBlocks = "blocks.";
+  if (key.substr(0, kBlocks.size()) == kBlocks) {
+    const auto dot = key.find('.', kBlocks.size());
+    if (dot == std::string_view::npos) return std::string(key);
+    return std::string(kBlocks) + "<name>" + std::string(key.substr(dot));
+  }
   constexpr std::string_view kCtl = "controllers.";
   if (key.substr(0, kCtl.size()) != kCtl) return std::string(key);
   const std::string_view rest = key.substr(kCtl.size());
@@ -439,10 +568,10 @@ std::string generic_key(std::string_view key) {
   if (dot == std::string_view::npos) return std::string(key);
   const std::string_view name = rest.substr(0, dot);
   const std::string_view leaf = rest.substr(dot + 1);
+  // Names that start with neither smlc nor pd are lti controllers (type = "lti").
   const char* kind = name.substr(0, 4) == "smlc" ? "<smlc*>"
                      : name.substr(0, 2) == "pd" ? "<pd*>"
-                                                 : nullptr;
-  if (!kind) return std::string(key);
+                                                 : "<lti>";
   return std::string(kCtl) + kind + "." + std::string(leaf);
 }
 
@@ -535,9 +664,9 @@ std::string suggest_key(std::string_view unknown) {
 }
 
 std::string suggest_table(std::string_view unknown) {
-  static const std::vector<std::string_view> tables = {"plant",    "disturbance", "sensor",
-                                                       "actuator", "record",      "runout",
-                                                       "flutter",  "metrics",     "controllers"};
+  static const std::vector<std::string_view> tables = {
+      "plant",  "disturbance", "sensor",  "actuator",    "record",
+      "runout", "flutter",     "metrics", "controllers", "blocks"};
   std::string best;
   int best_d = 1 << 30;
   for (std::string_view t : tables) {

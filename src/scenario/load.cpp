@@ -301,8 +301,8 @@ bool type_ok(KeyType t, const json& v) {
   return false;
 }
 
-const std::set<std::string> kTables = {"plant",  "disturbance", "sensor",  "actuator",   "record",
-                                       "runout", "flutter",     "metrics", "controllers"};
+const std::set<std::string> kTables = {"plant",  "disturbance", "sensor",  "actuator",    "record",
+                                       "runout", "flutter",     "metrics", "controllers", "blocks"};
 
 /// Where an override came from: the command line (--set) or a run's `set` in the file.
 struct Origin {
@@ -448,10 +448,19 @@ class Loader {
         if (!v.is_object()) {
           add(full, value_text(v), "must be a table of controller keys ([controllers." + k + "])");
           bad_.insert(full);
-        } else if (!starts_with(k, "pd") && !starts_with(k, "smlc")) {
+        } else if (!starts_with(k, "pd") && !starts_with(k, "smlc") && !detail::is_lti_table(v)) {
           add(full, "{...}",
               "controller names must start with pd (a baseline) or smlc (a learning "
-              "controller)");
+              "controller), or the table must have type = \"lti\" (docs/controller.md)");
+          bad_.insert(full);
+        } else {
+          check_keys(v, full);
+        }
+        continue;
+      }
+      if (path == "blocks") {  // [blocks.<name>]: the feedback blocks (load_lti.cpp)
+        if (!v.is_object()) {
+          add(full, value_text(v), "must be a table of block keys ([blocks." + k + "])");
           bad_.insert(full);
         } else {
           check_keys(v, full);
@@ -645,6 +654,25 @@ class Loader {
   std::string run_;
 };
 
+// The loader as the part loaders' files see it (detail::LoaderAccess).
+class Access final : public detail::LoaderAccess {
+ public:
+  explicit Access(Loader& l) : l_(l) {}
+  [[nodiscard]] const json* usable(const std::string& key) const override {
+    return l_.usable(key) ? l_.find(key) : nullptr;
+  }
+  [[nodiscard]] bool given(const std::string& key) const override { return l_.given(key); }
+  void add(const std::string& key, const std::string& value, const std::string& message,
+           Problem::Severity severity) override {
+    l_.add(key, value, message, severity);
+    l_.mark_bad(key);
+  }
+  [[nodiscard]] const fs::path& base() const override { return l_.base(); }
+
+ private:
+  Loader& l_;
+};
+
 }  // namespace
 }  // namespace smlc::scenario
 
@@ -804,16 +832,24 @@ PlantConfig build_plant(Loader& L) {
 ControllerConfig build_controller(Loader& L, const std::string& name, const Scenario& s) {
   ControllerConfig c;
   c.name = name;
+  Access access(L);
+  if (!starts_with(name, "pd") && !starts_with(name, "smlc")) {
+    detail::read_lti_controller(access, c, s.sample_rate_hz);
+    return c;
+  }
   c.learning = starts_with(name, "smlc");
   const std::string pre = "controllers." + name + ".";
+  const bool plugin = c.learning && detail::read_plugin_keys(access, c);
   const auto required = [&](const char* leaf, const char* what) {
     if (!L.given(pre + leaf)) {
       L.add(pre + leaf, "(missing)", std::string("required: ") + what);
       L.mark_bad(pre + leaf);
     }
   };
-  required("K", "K of Eq. (10) (= K_D), A/(um/s)");
-  required("Lambda", "Lambda of Eq. (8) (= K_P/K_D), 1/s");
+  if (!plugin) required("K", "K of Eq. (10) (= K_D), A/(um/s)");
+  if (!plugin || c.learn_from == "surface") {
+    required("Lambda", "Lambda of Eq. (8) (= K_P/K_D), 1/s");
+  }
   const double limit = L.num(pre + "u_limit_a", s.actuator_saturation_a);
   if (!c.learning) {
     c.pid.K = L.num(pre + "K", 0.0);
@@ -1288,6 +1324,13 @@ std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::
   check_disturbance(L, s);
   s.plant = build_plant(L);
   detail::build_sensor_side(key_access(L), s);
+  if (const json* blocks = L.find("blocks"); blocks && blocks->is_object()) {
+    Access access(L);
+    for (const auto& [name, v] : blocks->items()) {
+      if (L.is_bad("blocks." + name)) continue;
+      s.blocks.push_back(detail::read_block(access, "blocks." + name, name, s.sample_rate_hz));
+    }
+  }
   // Controllers.
   if (const json* ctl = L.find("controllers"); ctl && ctl->is_object() && !ctl->empty()) {
     for (const auto& [name, v] : ctl->items()) {
@@ -1301,6 +1344,7 @@ std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::
   }
   const double dt = 1.0 / s.sample_rate_hz;
   for (const ControllerConfig& c : s.controllers) {
+    if (c.is_lti()) continue;  // its blocks: check_feedback_blocks
     const std::string pre = "controllers." + c.name;
     std::vector<Problem> found =
         c.learning ? find_problems(c.smlc, dt, pre) : find_problems(c.pid, dt, pre);
@@ -1313,6 +1357,10 @@ std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::
       const bool scalar = given && !given->is_object() && !given->is_array();
       L.add(p.key, scalar ? L.shown(p.key) : p.value, p.message, p.severity);
     }
+  }
+  {
+    Access access(L);
+    detail::check_feedback_blocks(access, s);
   }
   if (!check_run_size(L, s)) return std::nullopt;
   build_events(L, s);
@@ -1337,6 +1385,11 @@ std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::
     } else if (options.check_closed_loop) {
       const StateSpace pfs = controller_rate_plant(s);
       for (const ControllerConfig& c : s.controllers) {
+        if (c.is_lti() || c.is_plugin()) {
+          Access access(L);
+          detail::check_feedback_loop(access, s, c);
+          continue;
+        }
         const PidConfig lin = c.learning ? PidConfig{c.smlc.K, c.smlc.Lambda, c.smlc.Gamma, 0.0}
                                          : PidConfig{c.pid.K, c.pid.Lambda, c.pid.Gamma, 0.0};
         const std::string pre = "controllers." + c.name + ".";

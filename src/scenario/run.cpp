@@ -64,6 +64,15 @@ sim::SimulationSpec simulation_spec(const Scenario& s) {
     cs2.kind = c.learning ? sim::ControllerKind::kSmlc : sim::ControllerKind::kPid;
     cs2.pid = c.pid;
     cs2.smlc = c.smlc;
+    if (c.is_lti() || c.is_plugin()) {
+      cs2.kind = c.is_lti() ? sim::ControllerKind::kLti : sim::ControllerKind::kPlugin;
+      for (DiscreteBlock& b : controller_blocks(s, c)) {
+        cs2.blocks.push_back({std::move(b.sys), b.rate_divisor});
+      }
+      cs2.inject = c.inject == "before_filters" ? InjectionPoint::kBeforeFilters
+                                                : InjectionPoint::kPlantInput;
+      cs2.learn = c.learn_from == "feedback" ? LearningSignal::kFeedback : LearningSignal::kSurface;
+    }
     spec.controllers.push_back(cs2);
   }
   const auto has = [&](const char* sig) {
@@ -127,9 +136,32 @@ PidConfig linear_part(const ControllerConfig& c) {
   return {c.smlc.K, c.smlc.Lambda, c.smlc.Gamma, 0.0};
 }
 
+// C(z) of an lti controller (or a plug-in's feedback) at the controller rate: its blocks in
+// series. Single-rate only (a block at Ts/m has no transfer function at Ts).
+StateSpace chain_controller(const Scenario& s, const ControllerConfig& c) {
+  StateSpace out;
+  bool first = true;
+  for (const DiscreteBlock& b : controller_blocks(s, c)) {
+    if (b.rate_divisor != 1 || s.plant.substeps != 1) {
+      throw std::invalid_argument(
+          "controllers." + c.name + ": " + b.key + " runs at Ts/" + std::to_string(b.rate_divisor) +
+          " with plant.substeps = " + std::to_string(s.plant.substeps) +
+          ": a multirate loop has no single-rate response (its exact lifted loop: "
+          "scenario::lifted_feedback_loop)");
+    }
+    out = first ? b.sys : series(out, b.sys);
+    first = false;
+  }
+  return out;
+}
+
 StateSpace scenario_response(const Scenario& s, const std::string& name, analysis::Response which) {
   for (const ControllerConfig& c : s.controllers) {
-    if (c.name == name) return analysis::loop_system(loop_plant(s), linear_part(c), 0, which);
+    if (c.name != name) continue;
+    if (c.is_lti() || c.is_plugin()) {
+      return analysis::loop_system(loop_plant(s), chain_controller(s, c), 0, which);
+    }
+    return analysis::loop_system(loop_plant(s), linear_part(c), 0, which);
   }
   std::string names;
   for (const ControllerConfig& c : s.controllers) names += (names.empty() ? "" : ", ") + c.name;
@@ -138,6 +170,12 @@ StateSpace scenario_response(const Scenario& s, const std::string& name, analysi
 }
 
 analysis::ConvergenceInputs convergence_inputs(const Scenario& s, const ControllerConfig& c) {
+  if (c.is_plugin()) {
+    throw std::invalid_argument("controllers." + c.name + " is a learning plug-in on controllers." +
+                                c.feedback +
+                                ": its convergence analysis is not available yet (its loop: "
+                                "scenario::lifted_feedback_loop)");
+  }
   analysis::ConvergenceInputs in;
   in.plant = loop_plant(s);
   in.sample_rate_hz = s.sample_rate_hz;

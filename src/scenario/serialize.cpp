@@ -30,6 +30,53 @@ ojson vector_json(const Vector& v) {
   return a;
 }
 
+// A feedback block's keys (those of its design only, resolved).
+void block_json(const BlockConfig& b, ojson& g) {
+  g["design"] = b.design;
+  const std::string& d = b.design;
+  if (d == "ss") {
+    g["A"] = matrix_json(b.a);
+    g["B"] = matrix_json(b.b);
+    g["C"] = matrix_json(b.c);
+    g["D"] = matrix_json(b.d);
+  } else if (d == "tf") {
+    g["num"] = vector_json(b.num);
+    g["den"] = vector_json(b.den);
+  } else if (d == "file") {
+    g["file"] = b.file;
+  } else if (d == "gain") {
+    g["k"] = b.k;
+  } else if (d == "pid") {
+    g["kp"] = b.kp;
+    g["ki"] = b.ki;
+    g["kd"] = b.kd;
+    g["tf_s"] = b.tf_s;
+  } else if (d == "notch") {
+    g["frequency_hz"] = b.frequency_hz;
+    g["zeta_num"] = b.zeta_num;
+    g["zeta_den"] = b.zeta_den;
+  } else if (d == "peak") {
+    g["frequency_hz"] = b.frequency_hz;
+    g["zeta"] = b.zeta;
+    g["gain"] = b.gain;
+  } else if (d == "lead_lag") {
+    g["zero_hz"] = b.zero_hz;
+    g["pole_hz"] = b.pole_hz;
+    g["gain"] = b.gain;
+  } else if (d == "lowpass") {
+    g["cutoff_hz"] = b.cutoff_hz;
+    g["order"] = b.order;
+    if (b.order == 2) g["zeta"] = b.zeta;
+  }
+  const bool discrete = (d == "ss" || d == "tf") && b.dt_s > 0;
+  if (d == "ss" || d == "tf") g["dt_s"] = b.dt_s;
+  if (d != "gain" && !discrete && !(d == "file" && b.dt_s > 0)) {
+    g["method"] = b.method;
+    if (b.method == "tustin") g["prewarp_hz"] = b.prewarp_hz;
+  }
+  g["rate_hz"] = b.rate_hz;
+}
+
 }  // namespace
 
 ojson resolved_tree(const Scenario& s) {
@@ -117,6 +164,12 @@ ojson resolved_tree(const Scenario& s) {
   cs = ojson::object();
   for (const ControllerConfig& c : s.controllers) {
     ojson& g = cs[c.name];
+    if (c.is_lti()) {
+      g["type"] = c.type;
+      block_json(c.block, g);
+      g["filters"] = c.filters;
+      continue;
+    }
     if (!c.learning) {
       g["K"] = c.pid.K;
       g["Lambda"] = c.pid.Lambda;
@@ -139,6 +192,20 @@ ojson resolved_tree(const Scenario& s) {
     g["lead_samples"] = k.lead_samples;
     g["boundary_layer"] = k.boundary_layer;
     g["leakage_per_s"] = k.leakage_per_s;
+    if (c.is_plugin()) {  // the learning plug-in (absent: the paper's SMLC, bytes unchanged)
+      g.erase("K");
+      if (c.learn_from == "feedback") {
+        g.erase("Lambda");
+        g.erase("Gamma");
+      }
+      g["feedback"] = c.feedback;
+      g["learn_from"] = c.learn_from;
+      g["inject"] = c.inject;
+    }
+  }
+  if (!s.blocks.empty()) {
+    ojson& bs = o["blocks"];
+    for (const BlockConfig& b : s.blocks) block_json(b, bs[b.name]);
   }
   if (!s.events.empty()) {
     ojson& ev = o["events"];

@@ -22,6 +22,8 @@ std::string num(double v) {
 using Lti = LtiPlant<16>;
 using Pid = PidController<double>;
 using Smlc = SlidingModeLearningController<double, 1>;
+using LtiCtl = LtiController<double>;
+using Plugin = LearningPlugin<double>;
 
 // Owns a clone of a NonlinearPlant prototype (one virtual call per plant step).
 struct NlPlant {
@@ -31,8 +33,10 @@ struct NlPlant {
   void reset() { p->reset(); }
 };
 
-using AnyLoop = std::variant<ClosedLoop<Lti, Pid>, ClosedLoop<Lti, Smlc>, ClosedLoop<NlPlant, Pid>,
-                             ClosedLoop<NlPlant, Smlc>>;
+using AnyLoop =
+    std::variant<ClosedLoop<Lti, Pid>, ClosedLoop<Lti, Smlc>, ClosedLoop<NlPlant, Pid>,
+                 ClosedLoop<NlPlant, Smlc>, ClosedLoop<Lti, LtiCtl>, ClosedLoop<Lti, Plugin>,
+                 ClosedLoop<NlPlant, LtiCtl>, ClosedLoop<NlPlant, Plugin>>;
 
 constexpr std::int64_t kBlock = 1024;
 constexpr double kNoBound = std::numeric_limits<double>::max();
@@ -114,8 +118,69 @@ Plant make_plant(const SimulationSpec& spec) {
   }
 }
 
+// The kernel blocks of a chain (the spec was validated: every init succeeds).
+std::vector<LtiCtl::Block> chain_blocks(const ControllerSpec& c) {
+  std::vector<LtiCtl::Block> out(c.blocks.size());
+  for (std::size_t i = 0; i < c.blocks.size(); ++i) {
+    const StateSpace& s = c.blocks[i].discrete;
+    (void)out[i].init(s.A(), s.B(), s.C(), s.D(), c.blocks[i].rate_divisor);
+  }
+  return out;
+}
+
+// Why a chain controller's kernel refuses its spec ("" = it accepts it).
+std::string chain_problem(const ControllerSpec& c, double dt, int substeps) {
+  if (c.blocks.size() > 8) return std::to_string(c.blocks.size()) + " blocks: at most 8";
+  for (std::size_t i = 0; i < c.blocks.size(); ++i) {
+    const ChainBlockSpec& b = c.blocks[i];
+    const std::string pre = "blocks[" + std::to_string(i) + "]";
+    const double want = dt / b.rate_divisor;
+    if (b.rate_divisor < 1 || substeps % b.rate_divisor != 0) {
+      return pre + ".rate_divisor = " + std::to_string(b.rate_divisor) +
+             ": must divide plant.substeps = " + std::to_string(substeps);
+    }
+    if (!(std::abs(b.discrete.dt() - want) <= 1e-9 * want)) {
+      return pre + ".discrete.dt = " + num(b.discrete.dt()) +
+             ": must be dt / rate_divisor = " + num(want) + " s";
+    }
+    if (b.discrete.ninputs() != 1 || b.discrete.noutputs() != 1 || b.discrete.nstates() > 16) {
+      return pre + ": must be SISO with at most 16 states";
+    }
+    LtiCtl::Block k;
+    if (k.init(b.discrete.A(), b.discrete.B(), b.discrete.C(), b.discrete.D(), b.rate_divisor) !=
+        InitStatus::kOk) {
+      return pre + ": the kernel block refuses it (non-finite entries)";
+    }
+  }
+  const std::vector<LtiCtl::Block> blocks = chain_blocks(c);
+  InitStatus st = InitStatus::kOk;
+  if (c.kind == ControllerKind::kLti) {
+    LtiCtl probe;
+    st = probe.init(blocks, substeps);
+  } else {
+    Plugin probe;
+    st = probe.init(c.smlc, dt, blocks, substeps, c.inject, c.learn);
+  }
+  if (st != InitStatus::kOk) return std::string("the kernel refuses the chain: ") + to_string(st);
+  return "";
+}
+
 template <typename Plant>
 AnyLoop make_loop_with(const SimulationSpec& spec, const ControllerSpec& c, double dt) {
+  if (c.kind == ControllerKind::kLti) {
+    ClosedLoop<Plant, LtiCtl> l;
+    l.plant = make_plant<Plant>(spec);
+    (void)l.controller.init(chain_blocks(c), spec.plant.substeps);
+    l.configure(spec.sensor, spec.actuator, spec.plant.substeps, dt);
+    return l;
+  }
+  if (c.kind == ControllerKind::kPlugin) {
+    ClosedLoop<Plant, Plugin> l;
+    l.plant = make_plant<Plant>(spec);
+    (void)l.controller.init(c.smlc, dt, chain_blocks(c), spec.plant.substeps, c.inject, c.learn);
+    l.configure(spec.sensor, spec.actuator, spec.plant.substeps, dt);
+    return l;
+  }
   if (c.kind == ControllerKind::kPid) {
     ClosedLoop<Plant, Pid> l;
     l.plant = make_plant<Plant>(spec);
@@ -396,7 +461,14 @@ std::vector<std::string> find_simulation_problems(const SimulationSpec& spec) {
     }
     if (!fs_ok) continue;
     const std::string key = "controllers." + c.name;
-    const std::vector<Problem> found = c.kind == ControllerKind::kSmlc
+    if (c.kind == ControllerKind::kLti || c.kind == ControllerKind::kPlugin) {
+      if (p.substeps >= 1) {
+        const std::string why = chain_problem(c, 1.0 / fs, p.substeps);
+        if (!why.empty()) out.push_back(pre + "." + why);
+      }
+      if (c.kind == ControllerKind::kLti) continue;
+    }
+    const std::vector<Problem> found = c.kind != ControllerKind::kPid
                                            ? find_problems(c.smlc, 1.0 / fs, key)
                                            : find_problems(c.pid, 1.0 / fs, key);
     for (const Problem& pr : errors_of(found)) out.push_back(pr.to_string());
@@ -444,7 +516,9 @@ std::vector<std::string> find_simulation_problems(const SimulationSpec& spec) {
         }
         for (std::size_t c = 0; c < spec.controllers.size() && fs_ok && ev.value > 0; ++c) {
           const ControllerSpec& cs = spec.controllers[c];
-          if (cs.kind != ControllerKind::kSmlc || (ev.index != -1 && ev.index != int(c))) continue;
+          const bool learns =
+              cs.kind == ControllerKind::kSmlc || cs.kind == ControllerKind::kPlugin;
+          if (!learns || (ev.index != -1 && ev.index != int(c))) continue;
           if (!cs.smlc.allow_undersampled_basis && ev.value / cs.smlc.N < (1 - 1e-12) / fs) {
             out.push_back(pre + ".value = " + num(ev.value) + " s: controller '" + cs.name +
                           "' needs T/N >= dt = " + num(1 / fs) + " s (Eq. 14, d >= 2 dt)");
@@ -530,6 +604,9 @@ SimulationResult simulate(const SimulationSpec& spec) {
         baseline = static_cast<int>(i);
         break;
       }
+    }
+    for (std::size_t i = 0; i < spec.controllers.size() && baseline == -1; ++i) {
+      if (spec.controllers[i].kind == ControllerKind::kLti) baseline = static_cast<int>(i);
     }
   }
   double bound = kNoBound;

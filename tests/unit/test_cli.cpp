@@ -2,6 +2,7 @@
 // divergence as a result (exit 0), sweep tables independent of --jobs, --help examples, and
 // every example command of docs/scenario.md and docs/results.md.
 #include <gtest/gtest.h>
+#include <matio.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -12,6 +13,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <tuple>
 
 #include "scenario_files.hpp"
 #include "smlc/io/files.hpp"
@@ -249,6 +251,76 @@ TEST_F(Cli, ExamplesInDocsRun) {
     ++ran;
   }
   EXPECT_GE(ran, 11);
+}
+
+// --- lti controllers from a .mat (docs/scenario.md "Feedback blocks")
+
+// The paper's PD (fig5's gains) at 100 kHz, and the same PD as an lti controller:
+// C(z) = K (fs + Lambda) - K fs z^-1.
+const std::string kPdHead = R"(name = "t"
+sample_rate_hz = 100000.0
+duration_periods = 4
+[controllers.pd]
+K = 3.383e-5
+Lambda = 1466.0
+)";
+
+// A .mat holding the PD's C(z) as variables a, b (num, den for the block) and dt_s.
+void write_pd_mat(const fs::path& path, const char* a, const char* b) {
+  mat_t* m = Mat_CreateVer(path.c_str(), nullptr, MAT_FT_MAT5);
+  ASSERT_NE(m, nullptr);
+  double num[2] = {3.43259478, -3.383};
+  double den[2] = {1.0, 0.0};
+  double dt = 1e-5;
+  std::size_t dims[2] = {1, 2};
+  std::size_t one[2] = {1, 1};
+  for (auto [name, data, d] :
+       {std::tuple{a, num, dims}, std::tuple{b, den, dims}, std::tuple{"dt_s", &dt, one}}) {
+    matvar_t* v = Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, d, data, 0);
+    ASSERT_NE(v, nullptr);
+    ASSERT_EQ(Mat_VarWrite(m, v, MAT_COMPRESSION_NONE), 0);
+    Mat_VarFree(v);
+  }
+  Mat_Close(m);
+}
+
+TEST_F(Cli, LtiControllerFromAMatGivesTheInlineBytes) {
+  write_pd_mat(dir_ / "pd.mat", "num", "den");
+  std::ofstream(dir_ / "inline.toml")
+      << kPdHead
+      << "[controllers.lti_pd]\ntype = \"lti\"\ndesign = \"tf\"\nnum = [3.43259478, -3.383]\n"
+         "den = [1.0, 0.0]\ndt_s = 1e-5\n";
+  std::ofstream(dir_ / "mat.toml")
+      << kPdHead << "[controllers.lti_pd]\ntype = \"lti\"\ndesign = \"file\"\nfile = \"pd.mat\"\n";
+  ASSERT_EQ(sh("smlc run inline.toml --no-plots --no-analysis --out a", dir_).code, 0);
+  const Result r = sh("smlc run mat.toml --no-plots --no-analysis --out b", dir_);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(smlc::io::read_text_file(dir_ / "a" / "timeseries.csv"),
+            smlc::io::read_text_file(dir_ / "b" / "timeseries.csv"));
+}
+
+TEST_F(Cli, BadFeedbackBlocksExit2NameKeyAndRuleAndWriteNothing) {
+  write_pd_mat(dir_ / "other.mat", "x", "y");
+  std::ofstream(dir_ / "mat.toml") << kPdHead
+                                   << "[controllers.lti_pd]\ntype = \"lti\"\ndesign = \"file\"\n"
+                                      "file = \"other.mat\"\n";
+  Result r = sh("smlc run mat.toml --no-plots --out out", dir_);
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("controllers.lti_pd.file = \""), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the .mat holds neither A, B, C (and D) nor num, den (its variables: x, "
+                       "y, dt_s)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+  std::ofstream(dir_ / "nyq.toml") << kPdHead
+                                   << "[controllers.c]\ntype = \"lti\"\ndesign = \"notch\"\n"
+                                      "frequency_hz = 51000.0\nzeta_num = 0.1\nzeta_den = 0.5\n";
+  r = sh("smlc run nyq.toml --no-plots --out out", dir_);
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("controllers.c.frequency_hz = 51000: must be below the block's Nyquist"),
+            std::string::npos)
+      << r.out;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
 }
 
 }  // namespace

@@ -29,6 +29,9 @@ enum class Response { kPlant, kController, kLoop, kSensitivity, kComplementary, 
 [[nodiscard]] StateSpace loop_system(const StateSpace& plant, const PidConfig& c,
                                      int sensor_delay_samples, Response which);
 
+/// The same for any discrete controller C(z) (u = -C(z) y; controller.dt() == plant.dt()).
+[[nodiscard]] StateSpace loop_system(const StateSpace& plant, const StateSpace& controller,
+                                     int sensor_delay_samples, Response which);
 /// True when every closed-loop pole is inside the unit circle.
 [[nodiscard]] bool closed_loop_stable(const StateSpace& plant, const PidConfig& c,
                                       int sensor_delay_samples);

@@ -9,6 +9,7 @@
 /// Validation reports every problem at once, each with the file (and line:column when the key
 /// came from a file), the dotted key, the value at full precision and the rule with its unit.
 /// Real-time: no.
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -17,6 +18,7 @@
 #include <vector>
 
 #include "smlc/control/problem.hpp"
+#include "smlc/kernel/lti_controller.hpp"
 #include "smlc/kernel/pid.hpp"
 #include "smlc/kernel/smlc.hpp"
 #include "smlc/lti/lti.hpp"
@@ -108,11 +110,50 @@ struct SensorConfigS {
   int delay_samples = 0;       ///< whole-sample measurement delay
 };
 
+/// At most this many blocks in an lti controller's chain (its own block and its filters).
+inline constexpr int kMaxChainBlocks = 8;
+/// A block's rate is at most this multiple of the controller's (issue 12: M up to 8).
+inline constexpr int kMaxBlockRateDivisor = 8;
+
+/// One feedback block (docs/controller.md): an lti controller's own block (keys
+/// controllers.<lti>.*) or a [blocks.<name>] table. Continuous designs are discretised at the
+/// block's own sample time 1/rate_hz by `method`.
+struct BlockConfig {
+  std::string name;    ///< the [blocks.<name>] name, or the controller's for its own block
+  std::string key;     ///< the key prefix messages use: "blocks.n1" or "controllers.pid"
+  std::string design;  ///< ss | tf | file | gain | pid | notch | peak | lead_lag | lowpass
+  Matrix a, b, c, d;   ///< ss (or file with A, B, C, D)
+  Vector num, den;     ///< tf (or file with num, den), highest power first
+  double dt_s = 0;     ///< ss, tf, file: 0 = continuous, else = 1/rate_hz
+  std::string file;    ///< file: absolute path (.toml, .json, .mat)
+  double k = 1;        ///< gain
+  double kp = 0, ki = 0, kd = 0, tf_s = 0;              ///< pid
+  double frequency_hz = 0, zeta_num = 0, zeta_den = 0;  ///< notch (peak: frequency_hz)
+  double zeta = M_SQRT1_2;                              ///< peak, lowpass (order 2)
+  double gain = 1;                                      ///< peak, lead_lag
+  double zero_hz = 0, pole_hz = 0;                      ///< lead_lag
+  double cutoff_hz = 0;                                 ///< lowpass
+  int order = 1;                                        ///< lowpass
+  std::string method = "tustin";                        ///< zoh | tustin | matched
+  double prewarp_hz = 0;                                ///< resolved (tustin only)
+  double rate_hz = 0;                                   ///< resolved: the block's own rate
+  int rate_divisor = 1;                                 ///< rate_hz / sample_rate_hz
+};
+
 struct ControllerConfig {
-  std::string name;  ///< "pd..." (baseline) or "smlc..." (learning)
+  std::string name;  ///< "pd..." (baseline), "smlc..." (learning), else an lti controller
   bool learning = false;
-  PidConfig pid{};    ///< baseline: K, Lambda, Gamma, u_limit_a
-  SmlcConfig smlc{};  ///< learning: every key; sp_s resolved
+  PidConfig pid{};                   ///< baseline: K, Lambda, Gamma, u_limit_a
+  SmlcConfig smlc{};                 ///< learning: every key; sp_s resolved
+  std::string type;                  ///< "" (the built-in pd* / smlc*) or "lti"
+  BlockConfig block;                 ///< lti: its own block (block 0 of its chain)
+  std::vector<std::string> filters;  ///< lti: [blocks.<name>] names after block 0, in order
+  /// smlc*: the learning plug-in on an lti controller's C(z) ("" = the paper's -K s).
+  std::string feedback;
+  std::string learn_from = "surface";  ///< surface | feedback
+  std::string inject = "plant_input";  ///< plant_input | before_filters
+  [[nodiscard]] bool is_lti() const noexcept { return type == "lti"; }
+  [[nodiscard]] bool is_plugin() const noexcept { return learning && !feedback.empty(); }
 };
 
 struct RecordConfig {
@@ -163,6 +204,7 @@ struct Scenario {
   MetricsConfig metrics;
   double actuator_saturation_a = 0;
   std::vector<ControllerConfig> controllers;  ///< in name order
+  std::vector<BlockConfig> blocks;            ///< [blocks.<name>], in name order
   RecordConfig record;
   std::vector<EventConfig> events;  ///< [[events]], in file order
   std::vector<RunSpec> runs;        ///< [[runs]] (empty: the file is one run)
@@ -235,6 +277,30 @@ struct RunsLoadResult {
 /// The discrete plant at the controller's sample time / substeps (ZOH; delay as configured).
 /// Throws std::invalid_argument (from the LTI toolkit) on a bad plant.
 [[nodiscard]] StateSpace discrete_plant(const Scenario& s);
+
+/// A block discretised at its own rate (the kernel's LtiBlock runs it).
+struct DiscreteBlock {
+  std::string key;       ///< "controllers.pid" or "blocks.n1"
+  StateSpace sys;        ///< discrete SISO, dt = 1/rate_hz
+  int rate_divisor = 1;  ///< the block runs at Ts / rate_divisor
+};
+/// The discrete blocks of controller c in series order: an lti controller's own block then its
+/// filters; a plug-in's those of its feedback controller; none for pd* / smlc* without
+/// feedback. Throws std::invalid_argument (naming the key) for a block that cannot be built.
+[[nodiscard]] std::vector<DiscreteBlock> controller_blocks(const Scenario& s,
+                                                           const ControllerConfig& c);
+/// One block discretised (the checks of the loader are not repeated). Throws.
+[[nodiscard]] DiscreteBlock discrete_block(const BlockConfig& b, double sample_rate_hz);
+
+/// The loop of an lti controller or a learning plug-in on the scenario's plant (at Ts /
+/// plant.substeps, with the sensor delay), lifted exactly to the controller rate
+/// (analysis::lifted_loop): inputs [w~; d], outputs [e; s]. For a plug-in, its injection point
+/// and learning signal; for an lti controller, w~ at the plant input and s = C e. The map from
+/// w~ to s (input 0 to output 1) is the learning's linear map. Throws std::invalid_argument.
+[[nodiscard]] StateSpace lifted_feedback_loop(const Scenario& s, const ControllerConfig& c);
+/// The same with the injection point and learning signal given.
+[[nodiscard]] StateSpace lifted_feedback_loop(const Scenario& s, const ControllerConfig& c,
+                                              InjectionPoint inject, LearningSignal learn);
 
 /// Keys with a numeric value for sweeps: reads a key's value (nullopt when not numeric or not
 /// set) so that a sweep can name it in its table.

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "smlc/disturbance/disturbance.hpp"
+#include "smlc/kernel/lti_controller.hpp"
 #include "smlc/kernel/pid.hpp"
 #include "smlc/kernel/smlc.hpp"
 #include "smlc/lti/lti.hpp"
@@ -60,15 +61,26 @@ struct PlantSpec {
 
 /// Which controller a loop runs.
 enum class ControllerKind : std::uint8_t {
-  kPid = 0,   ///< PidController (Gamma = 0: the PD of Section 3)
-  kSmlc = 1,  ///< SlidingModeLearningController
+  kPid = 0,     ///< PidController (Gamma = 0: the PD of Section 3)
+  kSmlc = 1,    ///< SlidingModeLearningController
+  kLti = 2,     ///< LtiController: u = -C(z) e of a chain of blocks (kernel/lti_controller.hpp)
+  kPlugin = 3,  ///< LearningPlugin: the SMLC's learning on a chain's feedback
+};
+
+/// One block of a chain: discrete SISO at dt / rate_divisor (rate_divisor divides substeps).
+struct ChainBlockSpec {
+  StateSpace discrete;
+  int rate_divisor = 1;
 };
 
 struct ControllerSpec {
-  std::string name;  ///< "pd...", "smlc..." (DESIGN.md section 6)
+  std::string name;  ///< "pd...", "smlc..." (DESIGN.md section 6), any name for kLti
   ControllerKind kind = ControllerKind::kPid;
-  PidConfig pid{};    ///< when kind == kPid
-  SmlcConfig smlc{};  ///< when kind == kSmlc
+  PidConfig pid{};                       ///< when kind == kPid
+  SmlcConfig smlc{};                     ///< when kind == kSmlc or kPlugin (K unused by kPlugin)
+  std::vector<ChainBlockSpec> blocks{};  ///< kLti, kPlugin: the chain C (block 0) then filters
+  InjectionPoint inject = InjectionPoint::kPlantInput;  ///< kPlugin
+  LearningSignal learn = LearningSignal::kSurface;      ///< kPlugin
 };
 
 /// Which signals to record, and how often.
@@ -116,8 +128,9 @@ struct SimEvent {
 struct DivergenceSpec {
   double bound_um = 0.0;   ///< explicit |e| bound, um; 0 = factor x the baseline's steady peak
   double factor = 1000.0;  ///< multiple of the baseline's steady peak |e|
-  /// The baseline controller: -1 = the first whose name starts with "pd" (none: only
-  /// non-finite values are detected unless bound_um is set). The baseline runs first, with
+  /// The baseline controller: -1 = the first whose name starts with "pd", else the first kLti
+  /// (none: only non-finite values are detected unless bound_um is set). The baseline runs
+  /// first, with
   /// non-finite detection only, and its steady peak is max |e| over the last whole repeat
   /// windows covering at least 3 metric periods (the whole run if shorter).
   int baseline = -1;
