@@ -9,13 +9,13 @@
 
 #include "commands.hpp"
 #include "scenario_cli.hpp"
+#include "signals.hpp"
 #include "smlc/io/files.hpp"
 #include "smlc/scenario/sweep.hpp"
 
 namespace smlc::cli {
 namespace {
 std::atomic<bool> g_stop{false};
-extern "C" void on_sigint(int) { g_stop.store(true); }
 }  // namespace
 
 void add_sweep_command(CLI::App& app) {
@@ -53,7 +53,18 @@ void add_sweep_command(CLI::App& app) {
     } catch (const std::invalid_argument& e) {
       throw CliExit(2, std::string("smlc sweep: ") + e.what());
     }
-    const scenario::Scenario s = load_or_exit("sweep", opt->file, opt->set);
+    // The file is read once (a FIFO has one reading): the check here and every grid point
+    // load from the same text.
+    scenario::LoadOptions lo;
+    lo.overrides = opt->set;
+    try {
+      lo.text = std::make_shared<const std::string>(io::read_text_file(opt->file));
+    } catch (const std::invalid_argument& e) {
+      throw CliExit(2, std::string("smlc sweep: ") + e.what() + ", nothing written");
+    }
+    const scenario::LoadResult loaded = scenario::load_scenario(opt->file, lo);
+    report_problems("sweep", opt->file, loaded.ok(), loaded.problems);
+    const scenario::Scenario s = *loaded.scenario;
     // The plotted column exists (checked before any run, not after them all).
     if (metric_opt->count() > 0) {
       const std::vector<std::string> known = scenario::metric_columns(s, true);
@@ -67,28 +78,29 @@ void add_sweep_command(CLI::App& app) {
     }
     const bool tty = ::isatty(2) != 0;
     g_stop.store(false);
-    auto* previous = std::signal(SIGINT, on_sigint);
+    set_soft_interrupt(&g_stop);  // the first Ctrl-C keeps the finished rows
     scenario::SweepResult r;
     try {
-      r = scenario::run_sweep(opt->file, opt->set, axes, opt->jobs, &g_stop,
-                              [tty](std::int64_t done, std::int64_t total) {
-                                if (!tty) return;
-                                const int width = 40;
-                                const int fill = static_cast<int>(width * done / total);
-                                std::fprintf(stderr, "\r[%.*s%*s] %lld/%lld", fill,
-                                             "########################################",
-                                             width - fill, "", static_cast<long long>(done),
-                                             static_cast<long long>(total));
-                                if (done == total) std::fprintf(stderr, "\n");
-                              });
+      r = scenario::run_sweep(
+          opt->file, opt->set, axes, opt->jobs, &g_stop,
+          [tty](std::int64_t done, std::int64_t total) {
+            if (!tty) return;
+            const int width = 40;
+            const int fill = static_cast<int>(width * done / total);
+            std::fprintf(stderr, "\r[%.*s%*s] %lld/%lld", fill,
+                         "########################################", width - fill, "",
+                         static_cast<long long>(done), static_cast<long long>(total));
+            if (done == total) std::fprintf(stderr, "\n");
+          },
+          lo.text);
     } catch (const std::invalid_argument& e) {
-      std::signal(SIGINT, previous);
+      set_soft_interrupt(nullptr);
       throw CliExit(2, std::string("smlc sweep: invalid grid: ") + e.what());
     }
-    std::signal(SIGINT, previous);
-    const std::filesystem::path dir =
-        opt->out.empty() ? std::filesystem::path("smlc-results") / (s.name + "-sweep")
-                         : std::filesystem::path(opt->out);
+    set_soft_interrupt(nullptr);
+    const std::filesystem::path dir = opt->out.empty()
+                                          ? io::path_in("smlc-results", s.name, "-sweep")
+                                          : std::filesystem::path(opt->out);
     io::ensure_directory(dir);
     io::write_file_atomic(dir / "sweep.csv", scenario::sweep_csv(r));
     std::string metric = opt->metric;

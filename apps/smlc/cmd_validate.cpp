@@ -34,11 +34,9 @@ void add_validate_command(CLI::App& app) {
     }
     if (opt->file.empty()) throw CliExit(2, "smlc validate: FILE is required (or --keys)");
     const scenario::RunsLoadResult r = load_runs_or_exit("validate", opt->file, opt->set);
-    // The file's own resolved configuration (its [[runs]] included, so it reruns as it is).
-    // (valid: load_runs_or_exit checked it; its warnings are printed once, above).
-    scenario::LoadOptions lo;
-    lo.overrides = opt->set;
-    const scenario::Scenario s = *scenario::load_scenario(opt->file, lo).scenario;
+    // The file's own resolved configuration (its [[runs]] included, so it reruns as it is),
+    // from the one reading of the file (a FIFO works).
+    const scenario::Scenario& s = *r.file_scenario;
     if (!r.runs.empty()) {
       std::cout << "ok: " << r.runs.size() << " runs (";
       for (std::size_t i = 0; i < r.runs.size(); ++i) {

@@ -6,10 +6,12 @@
 #include <string>
 
 #include "commands.hpp"
+#include "signals.hpp"
 #include "smlc/control/problem.hpp"
 #include "smlc/version.hpp"
 
 int main(int argc, char** argv) {
+  smlc::cli::install_signal_cleanup();
   CLI::App app{"smlc: sliding-mode based learning control for repetitive disturbances"};
   app.set_version_flag("--version", "smlc " + smlc::version());
   app.require_subcommand(1);

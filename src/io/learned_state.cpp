@@ -1,15 +1,18 @@
 #include "smlc/io/learned_state.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "smlc/control/problem.hpp"
+#include "smlc/control/validate.hpp"
 #include "smlc/io/files.hpp"
 
 namespace smlc::io {
@@ -173,6 +176,91 @@ std::string serialize_learned_state(const LearnedState& s) {
   return o;
 }
 
+namespace {
+
+// Every value of a parsed state checked as the scenario loader checks a controller's keys (the
+// gains, T, N, sp and dt by find_problems), and the learned values for being finite and within
+// stated bounds: a file with a valid checksum can still carry NaN or 1e308. Every problem is
+// listed, each with its field, its value and the rule.
+void check_values(const LearnedState& s, const std::string& source) {
+  std::vector<std::string> bad;
+  SmlcConfig cfg;
+  cfg.K = s.K;
+  cfg.Lambda = s.Lambda;
+  cfg.Gamma = s.Gamma;
+  cfg.Q = s.Q;
+  cfg.KL = s.KL;
+  cfg.N = s.n;
+  cfg.period_s = s.period_s;
+  cfg.kernel_normalization = s.kernel_normalization;
+  cfg.allow_undersampled_basis = true;  // the file's N was accepted when it was learned
+  cfg.sp_s = std::isfinite(s.sp_over_h) && s.sp_over_h >= 0 && s.n > 0
+                 ? s.sp_over_h * s.period_s / s.n
+                 : std::numeric_limits<double>::quiet_NaN();
+  for (const Problem& p : find_problems(cfg, s.sample_time_s, "")) {
+    if (p.severity != Problem::Severity::kError) continue;
+    bad.push_back(p.key == "sp_s" ? "sp_over_h = " + format_value(s.sp_over_h) +
+                                        ": must be a finite number >= 0 with sp = sp_over_h T/N "
+                                        "<= T (the kernel span of Fig. 4)"
+                                  : p.to_string());
+  }
+  if (!(std::isfinite(s.sample_time_s) && s.sample_time_s > 0) &&
+      std::none_of(bad.begin(), bad.end(),
+                   [](const std::string& b) { return b.rfind("sample_time_s", 0) == 0; })) {
+    bad.push_back("sample_time_s = " + format_value(s.sample_time_s) +
+                  ": must be a finite number > 0 s (the controller's sample time dt)");
+  }
+  // T/dt samples per period: the phase clock's 64-bit fixed-point increment 2^64 dt/T keeps at
+  // least 2^24 steps of resolution up to 1e12.
+  constexpr double kMaxSamplesPerPeriod = 1e12;
+  if (std::isfinite(s.period_s) && s.period_s > 0 && std::isfinite(s.sample_time_s) &&
+      s.sample_time_s > 0 && !(s.period_s / s.sample_time_s <= kMaxSamplesPerPeriod)) {
+    bad.push_back("period_s = " + format_value(s.period_s) +
+                  ": T/dt = " + format_value(s.period_s / s.sample_time_s) +
+                  " samples per period must be <= 1e12 (the phase clock's resolution)");
+  }
+  // The learned feedforward w~ = sum c_i z_i, z_i of size norm_scale: c_i norm_scale is in A.
+  // 1e6 A bounds a corrupted or overflowing table, five orders above any servo's current.
+  constexpr double kMaxFeedforwardA = 1e6;
+  std::size_t shown = 0, count = 0;
+  for (std::size_t i = 0; i < s.coefficients.size(); ++i) {
+    const double c = s.coefficients[i];
+    if (std::isfinite(c) && std::abs(c) * s.norm_scale <= kMaxFeedforwardA) continue;
+    ++count;
+    if (shown++ < 5) {
+      bad.push_back("c " + std::to_string(i / static_cast<std::size_t>(s.dof)) + " = " +
+                    format_value(c) + ": a coefficient must be finite with |c| x norm_scale <= " +
+                    "1e6 A (the learned feedforward, Eq. 11)");
+    }
+  }
+  if (count > shown) {
+    bad.push_back("and " + std::to_string(count - shown) + " more coefficients out of range");
+  }
+  // The sliding surface of Eq. (8) and the held outputs: finite, and within 1e12 of their unit
+  // (um, um s, A, um/s): beyond that the next step overflows or outputs a current no drive has.
+  constexpr double kMaxSurface = 1e12;
+  const auto surface = [&](const char* what, const std::vector<double>& v, double max) {
+    for (std::size_t d = 0; d < v.size(); ++d) {
+      if (std::isfinite(v[d]) && std::abs(v[d]) <= max) continue;
+      bad.push_back(std::string("surface ") + std::to_string(d) + " " + what + " = " +
+                    format_value(v[d]) + ": must be finite with magnitude <= " + format_value(max));
+    }
+  };
+  surface("e_prev (um)", s.e_prev, kMaxSurface);
+  surface("integral (um s)", s.integral, kMaxSurface);
+  surface("feedback_hold (A)", s.feedback_hold, kMaxFeedforwardA);
+  surface("s_hold (um/s)", s.s_hold, kMaxSurface);
+  if (bad.empty()) return;
+  std::string msg = "learned state " + source + ": " + std::to_string(bad.size()) +
+                    (bad.size() == 1 ? " value" : " values") +
+                    " out of range (the checksum is valid: written so, or by another tool); "
+                    "nothing restored:";
+  for (const std::string& b : bad) msg += "\n  " + b;
+  throw LearnedStateError(msg);
+}
+
+}  // namespace
+
 LearnedState parse_learned_state(std::string_view text, const std::string& source) {
   const Lines lines = split_lines(text);
   if (lines.text.empty()) throw LearnedStateError("learned state " + source + ": empty file");
@@ -266,6 +354,7 @@ LearnedState parse_learned_state(std::string_view text, const std::string& sourc
     throw LearnedStateError("learned state " + source + ":" + std::to_string(p.line() + 1) +
                             ": unexpected extra line before the checksum");
   }
+  check_values(s, source);
   return s;
 }
 

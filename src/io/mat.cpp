@@ -1,8 +1,11 @@
 // The MATLAB .mat export (libmatio, level 5, uncompressed, fixed header text).
+#include <fcntl.h>
 #include <matio.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
@@ -15,12 +18,7 @@
 namespace smlc::io {
 namespace {
 
-std::string var_name(std::string s) {
-  for (char& c : s) {
-    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-  }
-  return s.substr(0, 63);
-}
+std::string var_name(const std::string& s) { return mat_variable_name(s); }
 
 class MatFile {
  public:
@@ -52,6 +50,7 @@ class MatFile {
       throw std::runtime_error("cannot finish the .mat file " + path_);
     }
     mat_ = nullptr;
+    verify();
   }
 
  private:
@@ -60,9 +59,46 @@ class MatFile {
     const int rc = Mat_VarWrite(mat_, v, MAT_COMPRESSION_NONE);
     Mat_VarFree(v);
     if (rc != 0) throw std::runtime_error("cannot write .mat variable " + name + " to " + path_);
+    ++variables_;
+  }
+  // libmatio writes through a buffered FILE and does not report every failed write (a full
+  // disk can leave a short file with every call returning 0): the file as written is read
+  // back. Level 5, uncompressed: a 128-byte header, then one element per variable, a tag (type,
+  // byte count; 4 bytes each, little-endian) and its bytes padded to 8; the last must end at the
+  // end of the file.
+  void verify() const {
+    const int fd = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw std::runtime_error("cannot read back the .mat file " + path_);
+    struct stat st {};
+    const bool have_size = ::fstat(fd, &st) == 0;
+    const auto size = static_cast<std::uint64_t>(st.st_size);
+    std::uint64_t at = 128;
+    std::size_t count = 0;
+    bool ok = have_size && size >= at;
+    while (ok && at < size) {
+      unsigned char tag[8];
+      if (::pread(fd, tag, sizeof tag, static_cast<off_t>(at)) != 8) {
+        ok = false;
+        break;
+      }
+      const std::uint64_t type = tag[0] | tag[1] << 8 | tag[2] << 16 | std::uint64_t{tag[3]} << 24;
+      const std::uint64_t bytes = tag[4] | tag[5] << 8 | tag[6] << 16 | std::uint64_t{tag[7]} << 24;
+      constexpr std::uint64_t kMiMatrix = 14;
+      ok = type == kMiMatrix;
+      at += 8 + (bytes + 7) / 8 * 8;
+      ++count;
+    }
+    ::close(fd);
+    if (!ok || at != size || count != variables_) {
+      throw std::runtime_error("the .mat file " + path_ + " is incomplete as written (" +
+                               std::to_string(size) + " bytes, " + std::to_string(count) + " of " +
+                               std::to_string(variables_) +
+                               " variables whole): the device is full or failing?");
+    }
   }
   std::string path_;
   mat_t* mat_ = nullptr;
+  std::size_t variables_ = 0;
 };
 
 }  // namespace

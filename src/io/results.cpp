@@ -245,7 +245,7 @@ void write_results(const scenario::RunOutput& run, const std::filesystem::path& 
     f.commit();
   }
   write_file_atomic(dir / "psd.csv", psd_csv(run));
-  write_mat_file(run, dir / (run.scenario.name + ".mat"));
+  write_mat_file(run, path_in(dir, run.scenario.name, ".mat"));
   write_file_atomic(dir / "summary.json", summary_json(run));
   if (options.plots) {
     const std::string d = dir.string();

@@ -18,8 +18,6 @@
 #include "smlc/io/files.hpp"
 #include "smlc/reproduce/reproduce.hpp"
 
-extern char** environ;
-
 namespace smlc::reproduce {
 namespace fs = std::filesystem;
 
@@ -43,10 +41,10 @@ struct Process {
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_adddup2(&actions, sv[1], 0);
     posix_spawn_file_actions_adddup2(&actions, sv[1], 1);
-    std::string python = "/usr/bin/python3", s = script.string(), serve = "--serve",
-                d = dir.string();
-    char* argv[] = {python.data(), s.data(), serve.data(), d.data(), nullptr};
-    const int rc = ::posix_spawn(&pid, python.c_str(), &actions, nullptr, argv, environ);
+    const std::string s = script.string();
+    // Its own process group, ended by io::remove_temporaries() when smlc is interrupted.
+    int rc = 0;
+    pid = io::spawn_child({"/usr/bin/python3", s, "--serve", dir.string()}, &actions, rc);
     posix_spawn_file_actions_destroy(&actions);
     ::close(sv[1]);
     if (rc != 0) {
@@ -95,9 +93,7 @@ struct Process {
     }
     ::close(fd);
     fd = -1;
-    int status = 0;
-    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-    }
+    const int status = io::end_child(pid);
     pid = -1;
     if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return "";
     return WIFEXITED(status) ? "plot_paper.py exited with status " +

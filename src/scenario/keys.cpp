@@ -20,7 +20,8 @@ std::vector<KeySpec> build_table() {
   std::vector<KeySpec> k;
   // --- top level
   k.push_back({"name", T::kString, "-", "the file's name without extension",
-               "scenario name: summary.json's `scenario`"});
+               "scenario name: summary.json's `scenario` and the .mat file's name (the naming "
+               "rule: 1 to 48 ASCII letters, digits, _ and -, first a letter or digit)"});
   k.push_back({"description", T::kString, "-", "\"\"", "free text"});
   k.push_back({"seed", T::kInt, "-", "1",
                "seed of every random source (stream i draws from derive_seed(seed, i))", 0});
@@ -411,7 +412,8 @@ std::vector<KeySpec> build_table() {
                "controller_period: the learning controller told"});
   // --- [[runs]]: the cases of one scenario (smlc run writes one folder per run)
   k.push_back({"runs[].name", T::kString, "-", "",
-               "the run's folder name (required, unique, no /, \\ or spaces)"});
+               "the run's folder name (required, unique regardless of letter case; the "
+               "naming rule of `name`)"});
   k.push_back({"runs[].set", T::kStringArray, "-", "[]",
                "overrides \"key=value\" applied to this scenario for the run (as --set; the "
                "command line's --set comes after them)"});

@@ -3,6 +3,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -261,6 +262,16 @@ using detail::value_text;
 
 bool starts_with(std::string_view s, std::string_view p) { return s.substr(0, p.size()) == p; }
 
+// A name as a message shows it: quoted, control characters and bad UTF-8 escaped.
+std::string quoted_name(const std::string& name) {
+  return json(name).dump(-1, ' ', true, json::error_handler_t::replace);
+}
+// The same without the quotes (a name inside a dotted key).
+std::string shown_name(const std::string& name) {
+  const std::string q = quoted_name(name);
+  return q.substr(1, q.size() - 2);
+}
+
 std::string article(std::string_view noun) {
   return std::string(std::string_view("aeiou").find(noun[0]) != std::string_view::npos ? "an "
                                                                                        : "a ") +
@@ -445,7 +456,10 @@ class Loader {
         continue;
       }
       if (path == "controllers") {
-        if (!v.is_object()) {
+        if (const std::string rule = io::name_rule_problem(k); !rule.empty()) {
+          add("controllers." + shown_name(k), quoted_name(k), "controller names " + rule);
+          bad_.insert(full);
+        } else if (!v.is_object()) {
           add(full, value_text(v), "must be a table of controller keys ([controllers." + k + "])");
           bad_.insert(full);
         } else if (!starts_with(k, "pd") && !starts_with(k, "smlc") && !detail::is_lti_table(v)) {
@@ -1153,12 +1167,14 @@ void build_runs(Loader& L, Scenario& s) {
       L.add(pre + ".name", "(missing)", "required: a non-empty string (the run's folder)");
     } else if (!L.is_bad(pre + ".name")) {
       r.name = t["name"].get<std::string>();
-      if (r.name.empty() || r.name.find_first_of("/\\ ") != std::string::npos || r.name == "." ||
-          r.name == "..") {
-        L.add(pre + ".name", "\"" + r.name + "\"",
-              "must be a plain, non-empty folder name (no /, \\ or spaces)");
-      } else if (!names.insert(r.name).second) {
-        L.add(pre + ".name", "\"" + r.name + "\"", "duplicate run name (each run has its folder)");
+      // Each run has its folder: distinct names, also on a case-insensitive file system.
+      std::string folded = r.name;
+      for (char& c : folded) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      if (const std::string rule = io::name_rule_problem(r.name); !rule.empty()) {
+        L.add(pre + ".name", quoted_name(r.name), rule + " (the run's folder)");
+      } else if (!names.insert(folded).second) {
+        L.add(pre + ".name", quoted_name(r.name),
+              "duplicate run name, letter case aside (each run has its folder)");
       }
     }
     if (t.contains("set") && !L.is_bad(pre + ".set")) {
@@ -1272,7 +1288,14 @@ bool check_plant_size(Loader& L, const Scenario& s) {
 std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::string& stem) {
   Scenario s;
   s.source_file = L.label();
-  s.name = L.str("name", stem);
+  // The name names the .mat file: one naming rule (io::name_rule_problem); a name taken from the
+  // file's stem is made to follow it.
+  s.name = L.str("name", io::to_rule_name(stem));
+  if (L.usable("name")) {
+    if (const std::string rule = io::name_rule_problem(s.name); !rule.empty()) {
+      L.add("name", quoted_name(s.name), rule);
+    }
+  }
   s.description = L.str("description", "");
   s.seed = static_cast<std::uint64_t>(L.integer("seed", 1));
   s.sample_rate_hz = L.num("sample_rate_hz", 100e3);
@@ -1341,6 +1364,16 @@ std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::
     L.add("controllers", "(missing)",
           "at least one controller is required: [controllers.pd] (a baseline: K, Lambda) "
           "and/or [controllers.smlc] (learning: K, Lambda, KL, N)");
+  }
+  // Controller names whose .mat variables would be one (pd-a and pd_a both write e_pd_a_um).
+  std::map<std::string, std::string> mat_names;
+  for (const ControllerConfig& c : s.controllers) {
+    const auto [it, fresh] = mat_names.emplace(io::mat_variable_name(c.name), c.name);
+    if (!fresh) {
+      L.add("controllers." + c.name, quoted_name(c.name),
+            "collides with controllers." + it->second + ": both become the .mat variables " + "*_" +
+                it->first + "_* (- is written as _); rename one");
+    }
   }
   const double dt = 1.0 / s.sample_rate_hz;
   for (const ControllerConfig& c : s.controllers) {
@@ -1488,6 +1521,10 @@ LoadResult load_scenario_text(const std::string& text, const std::string& file_l
 }
 
 LoadResult load_scenario(const fs::path& file, const LoadOptions& options) {
+  if (options.text) {
+    return load_scenario_text(*options.text, file.string(), file.parent_path(), options,
+                              file.extension() == ".json");
+  }
   std::string text;
   try {
     text = io::read_text_file(file);
@@ -1511,6 +1548,7 @@ RunsLoadResult load_runs_with(const LoadOptions& options, const Load& load) {
   LoadResult base = load(base_options);
   out.problems = base.problems;
   if (!base.ok()) return out;
+  out.file_scenario = base.scenario;
   if (base.scenario->runs.empty()) {
     out.scenarios.push_back(std::move(*base.scenario));
     return out;
@@ -1543,7 +1581,18 @@ RunsLoadResult load_runs_with(const LoadOptions& options, const Load& load) {
 
 }  // namespace
 
-RunsLoadResult load_scenario_runs(const fs::path& file, const LoadOptions& options) {
+RunsLoadResult load_scenario_runs(const fs::path& file, const LoadOptions& options_in) {
+  // The file is read once (a FIFO has one reading), then each run loads from its text.
+  LoadOptions options = options_in;
+  if (!options.text) {
+    try {
+      options.text = std::make_shared<const std::string>(io::read_text_file(file));
+    } catch (const std::invalid_argument& e) {
+      RunsLoadResult out;
+      out.problems.push_back({{"", "", e.what()}, ""});
+      return out;
+    }
+  }
   return load_runs_with(options, [&](const LoadOptions& o) { return load_scenario(file, o); });
 }
 

@@ -273,6 +273,20 @@ RunOutput run_scenario(const Scenario& s, const RunOptions& options) {
     a.add(v.e_um, v.u_a);
     if (split) rep[c].add(v.pes_um);
   };
+  for (sim::ControllerSpec& c : spec.controllers) {
+    if (c.kind != sim::ControllerKind::kSmlc) continue;
+    const std::string name = c.name;
+    if (options.on_learning_start) {
+      c.on_start = [&options, name](LearningController& ctl) {
+        options.on_learning_start(name, ctl);
+      };
+    }
+    if (options.on_learning_end) {
+      c.on_end = [&options, name](const LearningController& ctl) {
+        options.on_learning_end(name, ctl);
+      };
+    }
+  }
   const auto t0 = std::chrono::steady_clock::now();
   out.sim = sim::simulate(spec);
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

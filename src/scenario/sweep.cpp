@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "smlc/disturbance/random.hpp"
+#include "smlc/io/files.hpp"
 #include "smlc/io/results.hpp"
 #include "smlc/scenario/keys.hpp"
 #include "smlc/scenario/run.hpp"
@@ -183,7 +184,8 @@ std::string value_literal(const SweepAxis& a, double v) {
 
 SweepResult run_sweep(const std::string& file, const std::vector<std::string>& sets,
                       const std::vector<SweepAxis>& axes, int jobs, const std::atomic<bool>* stop,
-                      const std::function<void(std::int64_t, std::int64_t)>& progress) {
+                      const std::function<void(std::int64_t, std::int64_t)>& progress,
+                      std::shared_ptr<const std::string> text) {
   check_axes(axes, sets);
   if (jobs < 0) {
     throw std::invalid_argument("jobs = " + std::to_string(jobs) +
@@ -206,6 +208,9 @@ SweepResult run_sweep(const std::string& file, const std::vector<std::string>& s
   // Load every point first (cheap): an invalid point stops the sweep before any run.
   LoadOptions base;
   base.overrides = sets;
+  // The file is read once (a FIFO has one reading); every grid point loads from its text.
+  base.text =
+      text ? std::move(text) : std::make_shared<const std::string>(io::read_text_file(file));
   const LoadResult first = load_scenario(file, base);
   if (!first.ok()) throw std::invalid_argument(first.problems_text());
   const std::vector<std::string> names = [&] {

@@ -192,6 +192,7 @@ AnyLoop make_loop_with(const SimulationSpec& spec, const ControllerSpec& c, doub
   l.plant = make_plant<Plant>(spec);
   l.controller.init(c.smlc, dt);
   l.configure(spec.sensor, spec.actuator, spec.plant.substeps, dt);
+  if (c.on_start) c.on_start(l.controller);
   return l;
 }
 
@@ -626,6 +627,17 @@ SimulationResult simulate(const SimulationSpec& spec) {
     if (spec.divergence.bound_um > 0 || i != baseline) runs.push_back(make_run(i, bound));
   }
   if (!runs.empty()) run_pass(spec, runs, out.controllers);
+  for (LoopRun& run : runs) {
+    const ControllerSpec& c = spec.controllers[static_cast<std::size_t>(run.index)];
+    if (!c.on_end) continue;
+    std::visit(
+        [&](auto& l) {
+          if constexpr (std::is_same_v<std::decay_t<decltype(l.controller)>, Smlc>) {
+            c.on_end(l.controller);
+          }
+        },
+        run.loop);
+  }
   out.divergence_bound_um = bound == kNoBound ? std::numeric_limits<double>::infinity() : bound;
   return out;
 }

@@ -113,8 +113,7 @@ TEST(ScenarioRuns, ProblemsNameTheRunAndItsKey) {
                "[[runs]]\nname = \"d\"\nset = [\"N4000\"]\n");
   expect_has(all, "p.toml:20:1: runs[2].name = \"a\": duplicate run name");
   expect_has(all, "runs[3].sett = []: unknown key (did you mean runs[3].set?)");
-  expect_has(all,
-             "runs[3].name = \"b/c\": must be a plain, non-empty folder name (no /, \\ or spaces)");
+  expect_has(all, "runs[3].name = \"b/c\": must be 1 to 48 characters of ASCII letters");
   expect_has(all, "runs[4].set = \"N4000\": every entry must be \"key=value\"");
   // A valid file whose run sets a bad value: the message has the run and the set's position.
   all = problems(base + "[[runs]]\nname = \"big_n\"\nset = [\"controllers.smlc.N=4000\"]\n");

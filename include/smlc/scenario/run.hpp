@@ -4,6 +4,7 @@
 /// prediction of each learning controller, the run, and the metrics of DESIGN.md sections 6-7
 /// computed from the streamed record (every sample, whatever the recording decimation).
 /// Real-time: no.
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -38,6 +39,9 @@ namespace smlc::scenario {
 [[nodiscard]] StateSpace scenario_response(const Scenario& s, const std::string& name,
                                            analysis::Response which);
 
+/// The learning controller the simulator runs.
+using LearningController = SlidingModeLearningController<double, 1>;
+
 struct ControllerOutcome {
   std::string name;
   bool learning = false;
@@ -53,6 +57,10 @@ struct ControllerOutcome {
 struct RunOptions {
   bool analyze = true;  ///< predict convergence of the learning controllers
   bool psd = true;      ///< compute the spectra
+  /// Optional (learned-state files): called with each learning controller's name and the
+  /// initialised controller before its first tick, and after its last tick.
+  std::function<void(const std::string&, LearningController&)> on_learning_start;
+  std::function<void(const std::string&, const LearningController&)> on_learning_end;
 };
 
 struct RunOutput {

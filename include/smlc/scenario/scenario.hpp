@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -234,6 +235,9 @@ struct LoadOptions {
   /// A [[runs]] entry of the file: its `set` overrides are applied before `overrides`, the
   /// result's `run` is its name and `runs` is empty. "" = the file itself.
   std::string run;
+  /// The file's text when it was already read: load_scenario() then does not open the file
+  /// (a FIFO or a pipe is read once). Shared, not copied, between the loads of a file's runs.
+  std::shared_ptr<const std::string> text;
 };
 
 /// Loads a TOML scenario, or a JSON one (a summary.json, whose "config" is used, or a bare
@@ -253,11 +257,14 @@ struct RunsLoadResult {
   std::vector<RunSpec> runs;        ///< the file's [[runs]] (empty: the file is one run)
   /// Every problem: the file's own, then each run's that the file does not already have.
   std::vector<ScenarioProblem> problems;
+  /// The file itself, its [[runs]] included (what `smlc validate` prints), when it is valid.
+  std::optional<Scenario> file_scenario;
   [[nodiscard]] bool ok() const noexcept { return !scenarios.empty(); }
   [[nodiscard]] std::string problems_text() const;  ///< one per line
 };
 
-/// Loads the file and each of its runs (validating every one). Never throws for bad input.
+/// Loads the file and each of its runs (validating every one), reading the file once. Never
+/// throws for bad input.
 [[nodiscard]] RunsLoadResult load_scenario_runs(const std::filesystem::path& file,
                                                 const LoadOptions& options = {});
 /// The same from text (as load_scenario_text: `file_label` names it in messages, `base_dir`

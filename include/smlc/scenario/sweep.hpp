@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -58,11 +59,13 @@ struct SweepResult {
 /// threads than points). check_axes() runs first. `stop` is polled between runs (SIGINT);
 /// `progress(done, total)` is called after each run from the worker threads (serialised).
 /// Every grid point is validated with the scenario's rules first: throws std::invalid_argument
-/// listing the problems of the first point that has any.
+/// listing the problems of the first point that has any. `text`: the file's text when already
+/// read (the file is then not opened again: a FIFO is read once); else it is read once here.
 [[nodiscard]] SweepResult run_sweep(
     const std::string& file, const std::vector<std::string>& sets,
     const std::vector<SweepAxis>& axes, int jobs, const std::atomic<bool>* stop = nullptr,
-    const std::function<void(std::int64_t, std::int64_t)>& progress = {});
+    const std::function<void(std::int64_t, std::int64_t)>& progress = {},
+    std::shared_ptr<const std::string> text = nullptr);
 
 /// The table as CSV; a partial table ends with a "# partial: N of M runs finished" line.
 [[nodiscard]] std::string sweep_csv(const SweepResult& r);

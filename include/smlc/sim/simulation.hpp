@@ -81,6 +81,10 @@ struct ControllerSpec {
   std::vector<ChainBlockSpec> blocks{};  ///< kLti, kPlugin: the chain C (block 0) then filters
   InjectionPoint inject = InjectionPoint::kPlantInput;  ///< kPlugin
   LearningSignal learn = LearningSignal::kSurface;      ///< kPlugin
+  /// kSmlc only, optional: called with the initialised controller before its first tick (to
+  /// restore a learned state), and with the controller after its last tick (to save it).
+  std::function<void(SlidingModeLearningController<double, 1>&)> on_start;
+  std::function<void(const SlidingModeLearningController<double, 1>&)> on_end;
 };
 
 /// Which signals to record, and how often.
