@@ -622,6 +622,9 @@ void write_scenario_results(const ScenarioResult& s, const fs::path& dir) {
                                                                      kTraceSignificantDigits));
       io::write_file_atomic(rd / "psd.csv",
                             round_csv_numbers(io::psd_csv(r.output), kTraceSignificantDigits));
+      // The .mat MATLAB users load (the traces at full precision, the summary inside), as
+      // `smlc run` writes it: <scenario name>.mat in the run's folder.
+      io::write_mat_file(r.output, io::path_in(rd, r.output.scenario.name, ".mat"));
       return;
     }
     summary["timeseries_csv"] = "../" + r.reused_from + "/timeseries.csv";

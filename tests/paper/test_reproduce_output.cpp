@@ -117,6 +117,23 @@ TEST(ReproduceOutput, ReusedRunsNameTheirFiles) {
   EXPECT_EQ(reused, 2);
 }
 
+// Issue 17, item 14: each run folder with traces has its .mat (what MATLAB users load), named
+// as `smlc run` names it (<scenario>.mat), with the summary inside.
+TEST(ReproduceOutput, EveryRunFolderHasItsMat) {
+  const fs::path& dir = output(1);
+  int folders = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.path().filename() != "timeseries.csv") continue;
+    ++folders;
+    const fs::path folder = e.path().parent_path();
+    const std::string scenario = fs::relative(folder, dir).begin()->string();  // fig5, fig8, ...
+    const std::string mat = read(folder / (scenario + ".mat"));
+    EXPECT_EQ(mat.rfind("MATLAB 5.0 MAT-file", 0), 0u) << folder;
+    EXPECT_NE(mat.find("summary_json"), std::string::npos) << folder;
+  }
+  EXPECT_GE(folders, 5);
+}
+
 // The traces' numbers to 9 significant digits: the header, empty cells (after a divergence)
 // and short numbers stay as written; long ones are within half a unit of the 9th digit.
 TEST(RoundCsvNumbers, RoundsLongNumbersOnly) {
