@@ -23,7 +23,10 @@ TEST(MatOctave, OctaveReadsTheTimeSeriesAndMetrics) {
   const auto r = smlc::scenario::load_scenario(
       fs::path(SMLC_SOURCE_DIR) / "scenarios/examples/vcm_60hz_pd_vs_smlc.toml", o);
   ASSERT_TRUE(r.ok()) << r.problems_text();
-  const auto run = smlc::scenario::run_scenario(*r.scenario, {false, false});
+  smlc::scenario::RunOptions ro;  // by field: it also holds the learned-state hooks
+  ro.analyze = false;
+  ro.psd = false;
+  const auto run = smlc::scenario::run_scenario(*r.scenario, ro);
   const fs::path dir =
       fs::temp_directory_path() / ("smlc_test_mat_octave_" + std::to_string(::getpid()));
   fs::remove_all(dir);

@@ -42,7 +42,7 @@ TEST(NameRule, AcceptsPlainNamesOnly) {
     EXPECT_EQ(io::name_rule_problem(ok), "") << ok;
   }
   const std::string nul("a\0b", 3);
-  for (const std::string bad :
+  for (const std::string& bad :
        {std::string(""), std::string("../../evil"), std::string("/tmp/x"), std::string("a/b"),
         std::string("a\\b"), std::string("."), std::string(".."), std::string(".hidden"),
         std::string("a.b"), std::string("a b"), std::string("-x"), std::string("_x"),

@@ -16,6 +16,15 @@
 namespace sc = smlc::scenario;
 namespace {
 
+// A run without the convergence analysis and the spectra (RunOptions is built by field: it
+// also holds the learned-state hooks).
+smlc::scenario::RunOptions sim_only() {
+  smlc::scenario::RunOptions o;
+  o.analyze = false;
+  o.psd = false;
+  return o;
+}
+
 const std::string kScenario = R"(name = "pd_check"
 sample_rate_hz = 100000.0
 duration_periods = 30
@@ -46,7 +55,7 @@ sc::Scenario load(const std::string& text, std::vector<std::string> sets = {}) {
 
 TEST(Results, PdSteadyStateErrorMatchesTheLoopTransferFunctionPerHarmonic) {
   const sc::Scenario s = load(kScenario);
-  const sc::RunOutput run = sc::run_scenario(s, {false, false});
+  const sc::RunOutput run = sc::run_scenario(s, sim_only());
   const auto& pd = run.controllers[0];
   ASSERT_EQ(pd.name, "pd");
   // E(z) = Pd(z) / (1 + C(z) Pd(z)) D(z): the ZOH plant is exact for the held disturbance, so
@@ -114,7 +123,7 @@ TEST(Results, ADivergingControllerStopsItsTraceAndTheOthersGoOn) {
   // N = 100 at 60 Hz and 100 kHz with a high learning gain diverges (DESIGN.md section 3).
   const sc::Scenario s = load(kScenario, {"controllers.smlc.N=100", "controllers.smlc.KL=2.0",
                                           "controllers.smlc.sp_over_h=0.0", "duration_periods=40"});
-  const sc::RunOutput run = sc::run_scenario(s, {false, false});
+  const sc::RunOutput run = sc::run_scenario(s, sim_only());
   const auto& sm = run.controllers[1];
   ASSERT_EQ(sm.status, smlc::sim::RunStatus::kDiverged);
   ASSERT_TRUE(sm.diverged_at_s.has_value());
@@ -133,7 +142,7 @@ TEST(Results, ADivergingControllerStopsItsTraceAndTheOthersGoOn) {
 
 TEST(Results, MatFileHasTheFixedHeader) {
   const sc::RunOutput run =
-      sc::run_scenario(load(kScenario, {"duration_periods=3"}), {false, false});
+      sc::run_scenario(load(kScenario, {"duration_periods=3"}), sim_only());
   const std::string mat = smlc::io::mat_bytes(run);
   ASSERT_GT(mat.size(), 128u);
   const std::string header = smlc::io::mat_header_text();
