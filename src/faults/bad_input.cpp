@@ -19,6 +19,7 @@
 
 #include "smlc/io/learned_state.hpp"
 #include "smlc/scenario/scenario.hpp"
+#include "spawn.hpp"
 
 namespace smlc::faults {
 namespace fs = std::filesystem;
@@ -172,19 +173,12 @@ std::vector<FaultRow> fuzz_replay_rows(const std::string& source_dir) {
 
 // --- the command line -------------------------------------------------------------------------
 
-namespace {
+namespace spawn_detail {
 
 constexpr int kNobody = 65534;
 // Every case ends within a few seconds (the slowest, reproduce --only fig2to4, takes ~1 s);
 // 60 s is the verdict "hangs" with room for a loaded machine and the sanitizer build.
 constexpr double kTimeoutS = 60.0;
-
-struct Spawned {
-  int exit_code = -1;
-  int signal = 0;
-  bool timed_out = false;
-  std::string stderr_text;
-};
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -283,7 +277,9 @@ std::string join(const std::vector<std::string>& v) {
   return s;
 }
 
-}  // namespace
+}  // namespace spawn_detail
+
+using namespace spawn_detail;
 
 std::vector<CliCase> run_cli_cases(const std::string& cli, const std::string& source_dir,
                                    const std::string& scratch_dir) {

@@ -97,6 +97,14 @@ const std::vector<FaultCase>& fault_cases() {
          if (o.scratch_dir.empty()) std::filesystem::remove_all(dir, ec);
          return rows;
        }},
+      {"outputs", "Outputs: names, full device, one unit, signals, FIFO, learned values", false,
+       [](const FaultOptions& o) {
+         const std::string dir = scratch(o, "outputs");
+         auto rows = output_rows(o, dir);
+         std::error_code ec;
+         if (o.scratch_dir.empty()) std::filesystem::remove_all(dir, ec);
+         return rows;
+       }},
   };
   return cases;
 }

@@ -97,4 +97,13 @@ struct FaultCase {
 /// The cost of leakage under measurement noise (short runs, with and without leakage).
 [[nodiscard]] FaultRow leakage_cost();
 
+/// Issue 17, outputs (src/faults/output_cases.cpp): learned-state files with out-of-range
+/// values (library), and with `cli_path`: names that are paths, a full device under the .mat,
+/// two runs into one folder, SIGINT/SIGTERM during run/reproduce/sweep, a FIFO as the scenario.
+/// `scratch_dir` receives the files (and the tmpfs mounts, when this process may mount).
+/// `only`: one group ("learned", "names", "mat", "unit", "signals", "fifo"; "" = all).
+[[nodiscard]] std::vector<FaultRow> output_rows(const FaultOptions& options,
+                                                const std::string& scratch_dir,
+                                                const std::string& only = "");
+
 }  // namespace smlc::faults
