@@ -287,8 +287,14 @@ int export_workload(const std::string& path, std::int64_t ticks) {
   std::vector<double> d(static_cast<std::size_t>(ticks));
   gin.fill(d);
   write_array(f, "d", d.data(), d.size());
-  smlc::sim::ControllerSpec pd{"pd", smlc::sim::ControllerKind::kPid, w.pd, {}};
-  smlc::sim::ControllerSpec sm{"smlc", smlc::sim::ControllerKind::kSmlc, {}, w.smlc};
+  smlc::sim::ControllerSpec pd;
+  pd.name = "pd";
+  pd.kind = smlc::sim::ControllerKind::kPid;
+  pd.pid = w.pd;
+  smlc::sim::ControllerSpec sm;
+  sm.name = "smlc";
+  sm.kind = smlc::sim::ControllerKind::kSmlc;
+  sm.smlc = w.smlc;
   const std::vector<double> e_pd = simulate_error(pd, ticks);
   const std::vector<double> e_smlc = simulate_error(sm, ticks);
   write_array(f, "e_pd", e_pd.data(), e_pd.size());
