@@ -37,6 +37,14 @@ den = [1.0, 0.0]
 dt_s = 1e-5
 )";
 
+/// The simulation alone: no convergence analysis, no spectra.
+sc::RunOptions sim_only() {
+  sc::RunOptions o;
+  o.analyze = false;
+  o.psd = false;
+  return o;
+}
+
 sc::LoadResult load(const std::string& text, const fs::path& base = SMLC_SOURCE_DIR) {
   return sc::load_scenario_text(text, "t.toml", base);
 }
@@ -54,7 +62,7 @@ double max_abs_diff(const std::vector<double>& a, const std::vector<double>& b, 
 TEST(ScenarioLti, PaperPdAsLtiGivesTheBuiltInPdsError) {
   const sc::LoadResult r = load(kHead + kLtiPd);
   ASSERT_TRUE(r.ok()) << r.problems_text();
-  const sc::RunOutput out = sc::run_scenario(*r.scenario, {false, false});
+  const sc::RunOutput out = sc::run_scenario(*r.scenario, sim_only());
   ASSERT_EQ(out.sim.controllers.size(), 2u);
   const auto& lti =
       out.sim.controllers[0].name == "lti_pd" ? out.sim.controllers[0] : out.sim.controllers[1];
@@ -83,7 +91,7 @@ N = 25
 )";
   const sc::LoadResult r = load(text);
   ASSERT_TRUE(r.ok()) << r.problems_text();
-  const sc::RunOutput out = sc::run_scenario(*r.scenario, {false, false});
+  const sc::RunOutput out = sc::run_scenario(*r.scenario, sim_only());
   const auto find = [&](const std::string& n) -> const smlc::sim::ControllerResult& {
     for (const auto& c : out.sim.controllers) {
       if (c.name == n) return c;
@@ -153,7 +161,7 @@ N = 25
   EXPECT_TRUE(smlc::is_stable(loop));
   const smlc::Matrix dc = smlc::dcgain(loop);
   EXPECT_NEAR(dc(1, 0), 1.0, 1e-9);  // an integrator makes T(1) = 1 exactly; rounding only
-  const sc::RunOutput out = sc::run_scenario(s, {false, false});
+  const sc::RunOutput out = sc::run_scenario(s, sim_only());
   for (const auto& c : out.sim.controllers) {
     EXPECT_EQ(c.status, smlc::sim::RunStatus::kOk) << c.name;
   }
