@@ -86,24 +86,6 @@ void add_faults_command(CLI::App& app) {
     }
     if (!opt->markdown.empty()) {
       std::string by = "smlc faults --markdown " + opt->markdown;
-      // Split here, not by CLI11 (which drops empty items): an empty --only, or an empty id in
-      // it, selects nothing and is refused, never taken as "everything".
-      std::vector<std::string> ids;
-      for (const std::string& list : opt->only) {
-        std::size_t start = 0;
-        while (true) {
-          const auto comma = list.find(',', start);
-          ids.push_back(list.substr(start, comma == std::string::npos ? comma : comma - start));
-          if (comma == std::string::npos) break;
-          start = comma + 1;
-        }
-      }
-      if (only_opt->count() > 0 && std::find(ids.begin(), ids.end(), "") != ids.end()) {
-        throw CliExit(2,
-                      "smlc faults: --only: an empty case id (give ids separated by commas, "
-                      "for example --only dropout_10,glitch; without --only every case runs)");
-      }
-      opt->only = ids;
       if (opt->all) {
         by = "smlc faults --all --markdown " + opt->markdown;
       } else if (!opt->only.empty()) {
