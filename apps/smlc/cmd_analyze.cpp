@@ -73,13 +73,6 @@ void run_analyze_scenario(const AnalyzeOptions& o) {
   for (const scenario::ControllerConfig& c : s.controllers) {
     if (!c.learning) continue;
     ++learning;
-    if (c.is_plugin()) {  // its loop: scenario::lifted_feedback_loop (issue 12 item 5)
-      if (!o.json) {
-        std::cout << "controller " << c.name << ": learning plug-in on controllers." << c.feedback
-                  << ": its convergence analysis is not available yet\n";
-      }
-      continue;
-    }
     analysis::ConvergenceInputs in = scenario::convergence_inputs(s, c);
     in.progress = [&](const std::string& line) {
       std::cerr << "smlc analyze: controllers." << c.name << ": " << line << "\n";

@@ -1045,6 +1045,18 @@ ConvergenceReport analyze_convergence(const ConvergenceInputs& in) {
   r.frequency = frequency_check(in);
   r.exact = exact_check(in);
   r.natural_gain = natural_gain(in.smlc);
+  if (in.learning_loop && !(in.smlc.K > 0)) {
+    // A general loop (a plug-in: no K): the gain of G at the fundamental stands for 1/K (for
+    // the paper's loop K G = T ~ 1 there).
+    Vector f0(1);
+    f0(0) = 1.0 / in.smlc.period_s;
+    const double g0 = std::abs(frequency_response(*in.learning_loop, f0)(0));
+    SmlcConfig unit = in.smlc;
+    unit.K = 1.0;
+    r.natural_gain = natural_gain(unit) * g0;
+    r.natural_gain_definition = "K_L h |G(1/T)|";
+  }
+  const std::string& ng = r.natural_gain_definition;
   const double fpp = r.exact.factor_per_period;
   if (!(r.exact.feedback_factor_per_period < 1.0)) {
     r.verdict = Verdict::kFeedbackUnstable;
@@ -1122,15 +1134,15 @@ ConvergenceReport analyze_convergence(const ConvergenceInputs& in) {
                         "; check it with this analysis");
     }
     if (r.natural_gain > 4.0) {
-      r.hints.push_back("lower K_L: the natural gain K_L h/K = " + fixed(r.natural_gain, 3) +
+      r.hints.push_back("lower K_L: the natural gain " + ng + " = " + fixed(r.natural_gain, 3) +
                         " (fastest near 3, divergent above about 5)");
     } else {
-      r.hints.push_back("lowering K_L (natural gain K_L h/K = " + fixed(r.natural_gain, 3) +
+      r.hints.push_back("lowering K_L (natural gain " + ng + " = " + fixed(r.natural_gain, 3) +
                         ") only slows this divergence");
     }
   } else if (fpp > 0.95) {
     r.hints.push_back("converges slowly (factor " + fixed(fpp, 4) +
-                      " per period): raise K_L (natural gain K_L h/K = " +
+                      " per period): raise K_L (natural gain " + ng + " = " +
                       fixed(r.natural_gain, 3) + "; fastest near 3)");
   }
   return r;
@@ -1194,7 +1206,8 @@ std::string format_report(const ConvergenceReport& r) {
   }
   os << "feedback alone: factor " << num(e.feedback_factor_per_period) << " per period\n";
   const FrequencyCheck& f = r.frequency;
-  os << "phase limit (w~ -> K s leaves +-90 deg): "
+  os << "phase limit (w~ -> " << (r.natural_gain_definition == "K_L h/K" ? "K s" : "s")
+     << " leaves +-90 deg): "
      << (std::isfinite(f.phase_limit_hz) ? fixed(f.phase_limit_hz, 1) + " Hz" : "none") << "\n";
   os << "basis content N/(2T): " << fixed(f.basis_content_hz, 1) << " Hz ("
      << (f.basis_beyond_limit ? "beyond" : "within")
@@ -1203,7 +1216,8 @@ std::string format_report(const ConvergenceReport& r) {
   if (!f.harmonics_beyond_hz.empty()) {
     os << " (from " << fixed(f.harmonics_beyond_hz.front(), 1) << " Hz)";
   }
-  os << "\nnatural learning gain K_L h/K: " << fixed(r.natural_gain, 4) << "\n";
+  os << "\nnatural learning gain " << r.natural_gain_definition << ": " << fixed(r.natural_gain, 4)
+     << "\n";
   for (const auto& h : r.hints) os << "hint: " << h << "\n";
   for (const auto& n : r.notes) os << "note: " << n << "\n";
   return os.str();

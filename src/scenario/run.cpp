@@ -169,13 +169,33 @@ StateSpace scenario_response(const Scenario& s, const std::string& name, analysi
                               "\": no such controller (the scenario has " + names + ")");
 }
 
+// A plug-in's learning loop G (w~ -> s): the scenario's whole linear loop (baseline chain,
+// filters at their rates, the plant at Ts / substeps with its delays, the sensor delay, the
+// injection point, the learning signal) lifted exactly to Ts (lifted_feedback_loop), input 0
+// to output 1. The states after the loop's own (the surface's previous error and integral)
+// only observe it; without Gamma the integral is not read by s and is dropped (it would add a
+// spurious eigenvalue 1 that nothing excites).
+namespace {
+analysis::ConvergenceInputs plugin_convergence_inputs(const Scenario& s,
+                                                      const ControllerConfig& c) {
+  const StateSpace lifted = lifted_feedback_loop(s, c);
+  const int n = lifted.nstates();
+  const bool surface = c.learn_from == "surface";
+  const int loop_states = surface ? n - 2 : n;
+  const int keep = surface && c.smlc.Gamma == 0 ? n - 1 : n;
+  analysis::ConvergenceInputs in;
+  in.sample_rate_hz = s.sample_rate_hz;
+  in.smlc = c.smlc;
+  in.learning_loop =
+      StateSpace(lifted.A().topLeftCorner(keep, keep), lifted.B().block(0, 0, keep, 1),
+                 lifted.C().block(1, 0, 1, keep), lifted.D().block(1, 0, 1, 1), lifted.dt());
+  in.feedback_states = loop_states;
+  return in;
+}
+}  // namespace
+
 analysis::ConvergenceInputs convergence_inputs(const Scenario& s, const ControllerConfig& c) {
-  if (c.is_plugin()) {
-    throw std::invalid_argument("controllers." + c.name + " is a learning plug-in on controllers." +
-                                c.feedback +
-                                ": its convergence analysis is not available yet (its loop: "
-                                "scenario::lifted_feedback_loop)");
-  }
+  if (c.is_plugin()) return plugin_convergence_inputs(s, c);
   analysis::ConvergenceInputs in;
   in.plant = loop_plant(s);
   in.sample_rate_hz = s.sample_rate_hz;

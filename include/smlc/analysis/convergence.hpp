@@ -125,7 +125,10 @@ struct ConvergenceReport {
   FrequencyCheck frequency;
   ExactCheck exact;
   Verdict verdict = Verdict::kConverges;
-  double natural_gain = 0;         ///< K_L h / K (unit-area kernel; x (sp/2)^2 for peak_one)
+  double natural_gain = 0;  ///< K_L h / K (unit-area kernel; x (sp/2)^2 for peak_one)
+  /// How natural_gain is defined: "K_L h/K"; for a learning_loop without K (a plug-in, K = 0)
+  /// "K_L h |G(1/T)|", G's gain at the fundamental standing for 1/K.
+  std::string natural_gain_definition = "K_L h/K";
   std::vector<std::string> hints;  ///< what to change (reduce N, lower K_L, add phase lead)
   std::vector<std::string> notes;  ///< approximations made
 };

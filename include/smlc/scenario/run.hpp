@@ -20,8 +20,12 @@ namespace smlc::scenario {
 /// The simulator's spec of a scenario (no callback set).
 [[nodiscard]] sim::SimulationSpec simulation_spec(const Scenario& s);
 
-/// The convergence analysis inputs of a learning controller of the scenario (the plant at the
-/// controller rate, the sensor delay folded into the plant as z^-D).
+/// The convergence analysis inputs of a learning controller of the scenario: for the paper's
+/// SMLC the plant at the controller rate with the sensor delay folded in as z^-D; for a
+/// learning plug-in the learning loop G (w~ -> s) of its whole linear loop lifted exactly to
+/// Ts (lifted_feedback_loop: baseline chain, filters at their rates, the plant at Ts/substeps
+/// with its delays, the injection point and learning signal), feedback_states = the loop's own
+/// states. Throws std::invalid_argument when the loop cannot be built.
 [[nodiscard]] analysis::ConvergenceInputs convergence_inputs(const Scenario& s,
                                                              const ControllerConfig& c);
 
