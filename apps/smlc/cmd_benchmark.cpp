@@ -69,7 +69,7 @@ void add_benchmark_command(CLI::App& app) {
     std::cout << "wall time " << r.wall_s << " s\n";
     if (!opt->out.empty()) {
       ieej::write_outputs(r, opt->out, !opt->no_plots);
-      std::cout << "wrote " << opt->out << "/summary.json, report.md"
+      std::cout << "wrote " << opt->out << "/summary.json, report.md, rro_table.csv"
                 << (opt->no_plots ? "" : ", ieej.png") << "\n";
     }
   });

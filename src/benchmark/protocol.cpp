@@ -305,6 +305,14 @@ void write_outputs(const BenchmarkResult& r, const std::filesystem::path& dir, b
   }
   io::write_file_atomic(dir / "summary.json", j.dump(2) + "\n");
 
+  // The RRO table used, one value per sector in tracks: --rro-table and a scenario's
+  // runout.table_file (with table_scale = 0.254 um per track) read it back to the same values.
+  std::ostringstream rro;
+  rro << "# IEEJ benchmark RRO table (" << r.table_source << "), tracks, one value per sector\n";
+  rro.precision(17);
+  for (const double v : r.table) rro << v << "\n";
+  io::write_file_atomic(dir / "rro_table.csv", rro.str());
+
   // report.md
   std::ostringstream md;
   md << "# IEEJ HDD track-following benchmark V1\n\n"

@@ -48,11 +48,22 @@ std::vector<KeySpec> build_table() {
                "\"vcm\"",
                "vcm: the paper's VCM, Eq. (22) and Table 1; ss: inline state space (A, B, C, D); "
                "tf: inline transfer function (num, den); file: A, B, C, D or num, den read from "
-               "plant.file",
+               "plant.file; ieej_v1: the IEEJ HDD benchmark's plant, case plant.case "
+               "(docs/benchmark.md; output in um, 0.254 um per track)",
                -kInf,
                kInf,
                false,
-               {"vcm", "ss", "tf", "file"}});
+               {"vcm", "ss", "tf", "file", "ieej_v1"}});
+  k.push_back({"plant.case",
+               T::kInt,
+               "-",
+               "1",
+               "the IEEJ benchmark's case: 10 mechanical models x 3 loop gains (1 = nominal)",
+               1,
+               30,
+               false,
+               {},
+               "ieej_v1"});
   k.push_back({"plant.k",
                T::kFloat,
                "um/(A s^2)",

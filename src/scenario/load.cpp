@@ -16,6 +16,7 @@
 #include "smlc/control/validate.hpp"
 #include "smlc/io/files.hpp"
 #include "smlc/plant/builtin.hpp"
+#include "smlc/plant/ieej.hpp"
 #include "smlc/scenario/keys.hpp"
 #include "smlc/scenario/limits.hpp"
 #include "smlc/scenario/scenario.hpp"
@@ -795,7 +796,16 @@ PlantConfig build_plant(Loader& L) {
   p.vcm.gamma1 = L.num("plant.gamma1", def.gamma1);
   p.vcm.gamma2 = L.num("plant.gamma2", def.gamma2);
   p.delay_convention = L.str("plant.delay_convention", "table1");
-  const double given_delay = L.num("plant.delay_s", p.type == "vcm" ? def.delay_s : 0.0);
+  p.ieej_case = static_cast<int>(L.integer("plant.case", 1));
+  if (p.type == "ieej_v1" && L.given("plant.delay_s")) {
+    // The benchmark fixes its plant, delay included (IEEJ.md: Td = 10 us exact).
+    L.add("plant.delay_s", L.shown("plant.delay_s"),
+          "the ieej_v1 plant has its own delay (10 us): remove plant.delay_s");
+    L.mark_bad("plant.delay_s");
+  }
+  const double given_delay = L.num("plant.delay_s", p.type == "vcm"       ? def.delay_s
+                                                    : p.type == "ieej_v1" ? ieej::kDelayS
+                                                                          : 0.0);
   p.vcm.delay_s = given_delay;
   p.delay_s = given_delay;
   if (p.type != "vcm") p.delay_convention = "table1";
@@ -810,7 +820,8 @@ PlantConfig build_plant(Loader& L) {
       p.delay_s = 0;
     }
   }
-  const std::string model = L.str("plant.delay_model", "pade");
+  // The benchmark's delay is exact (IEEJ.md); every other plant keeps the paper's Pade default.
+  const std::string model = L.str("plant.delay_model", p.type == "ieej_v1" ? "exact" : "pade");
   p.delay_model = parse_delay_model(model);
   p.pade_order = static_cast<int>(L.integer("plant.pade_order", 3));
   p.substeps = static_cast<int>(L.integer("plant.substeps", 1));
@@ -1198,13 +1209,18 @@ StateSpace discrete_plant(const Scenario& s) {
   const PlantConfig& p = s.plant;
   const double fs = s.sample_rate_hz * p.substeps;
   const double dt = 1.0 / fs;
-  if (p.type == "vcm" || p.type == "vcm_rigid") {
+  if (p.type == "vcm" || p.type == "vcm_rigid" || p.type == "ieej_v1") {
     PlantOptions o;
     o.vcm = p.vcm;
     o.delay = p.delay_model;
     o.pade_order = p.pade_order;
     o.delay_convention = parse_delay_convention(p.delay_convention);
-    return builtin_plant_discrete(p.type, fs, o);
+    o.ieej_case = p.ieej_case;
+    if (p.type != "ieej_v1") return builtin_plant_discrete(p.type, fs, o);
+    // Positions are um in a scenario; the benchmark's plant gives tracks.
+    StateSpace tracks = builtin_plant_discrete(p.type, fs, o);
+    return StateSpace(tracks.A(), tracks.B(), tracks.C() * ieej::kTrackPitchUm,
+                      tracks.D() * ieej::kTrackPitchUm, tracks.dt());
   }
   StateSpace cont;
   if (p.a.size() > 0 || p.type == "ss") {
@@ -1252,7 +1268,9 @@ bool check_plant_size(Loader& L, const Scenario& s) {
   const double fs = s.sample_rate_hz * p.substeps;
   std::string order_key = "plant";
   double order = 6;  // the VCM of Eq. (22): 1/s^2 and two second-order modes
-  if (p.type != "vcm") {
+  if (p.type == "ieej_v1") {
+    order = 2 * ieej::kModes;  // seven modes, each a [position; velocity] pair
+  } else if (p.type != "vcm") {
     order_key = p.a.size() > 0 ? "plant.A" : "plant.den";
     order = p.a.size() > 0 ? static_cast<double>(p.a.rows())
                            : std::max(0.0, static_cast<double>(p.den.size()) - 1);
@@ -1264,7 +1282,7 @@ bool check_plant_size(Loader& L, const Scenario& s) {
     return false;
   }
   if (p.delay_s == 0 || p.delay_model == DelayModel::kNone) return true;
-  const bool discrete = p.type != "vcm" && p.dt_s > 0;
+  const bool discrete = p.type != "vcm" && p.type != "ieej_v1" && p.dt_s > 0;
   const double samples = p.delay_s * fs;
   const double delay_states = discrete                              ? std::round(samples)
                               : p.delay_model == DelayModel::kExact ? std::ceil(samples - 1e-9)

@@ -106,7 +106,7 @@ ojson resolved_tree(const Scenario& s) {
     pl["gamma2"] = p.vcm.gamma2;
     pl["delay_s"] = p.vcm.delay_s;
     pl["delay_convention"] = p.delay_convention;
-  } else {
+  } else if (p.type != "ieej_v1") {  // the benchmark's plant has its own, fixed delay
     pl["delay_s"] = p.delay_s;
   }
   pl["delay_model"] = to_string(p.delay_model);
@@ -122,6 +122,8 @@ ojson resolved_tree(const Scenario& s) {
     pl["den"] = vector_json(p.den);
   } else if (p.type == "file") {
     pl["file"] = p.file;
+  } else if (p.type == "ieej_v1") {
+    pl["case"] = p.ieej_case;
   }
   if (p.type == "ss" || p.type == "tf") pl["dt_s"] = p.dt_s;
   const DisturbanceConfig& d = s.disturbance;

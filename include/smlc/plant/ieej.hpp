@@ -18,6 +18,7 @@ inline constexpr int kModes = 7;
 inline constexpr double kMassKg = 1e-3;
 inline constexpr double kForceConstantNPerA = 0.9512;
 inline constexpr double kTrackPitchM = 2.54e-7;
+inline constexpr double kTrackPitchUm = 0.254;  ///< the same pitch in um (a scenario's unit)
 /// Kf / m / Tp, track / (A s^2) (3.745e9).
 inline constexpr double kForceGain = kForceConstantNPerA / kMassKg / kTrackPitchM;
 inline constexpr double kDelayS = 10e-6;  ///< the input delay Td (exact)

@@ -42,7 +42,7 @@ struct ScenarioProblem {
 
 /// The plant of a scenario (keys plant.*).
 struct PlantConfig {
-  std::string type = "vcm";  ///< vcm | ss | tf | file
+  std::string type = "vcm";  ///< vcm | ss | tf | file | ieej_v1
   VcmParameters vcm{};       ///< type vcm: Table 1, with overrides; vcm.delay_s as configured
   std::string delay_convention = "table1";  ///< vcm: table1 (88 us literal) | transport
   DelayModel delay_model = DelayModel::kPade;
@@ -53,6 +53,7 @@ struct PlantConfig {
   double dt_s = 0;     ///< ss/tf: 0 = continuous (discretised by ZOH), else = 1/fs
   std::string file;    ///< type file: absolute path of the plant file
   int substeps = 1;    ///< plant steps per controller sample (plant rate = fs x substeps)
+  int ieej_case = 1;   ///< type ieej_v1: the benchmark's case, 1..30 (key plant.case)
 };
 
 /// The disturbances (keys disturbance.*): Eq. (23) generalised, white input noise, runout.
