@@ -102,7 +102,7 @@ TEST(Scenario, OutOfRangeAndNaNPrintTheValueAndTheRuleWithItsUnit) {
             "--set: sensor.delay_samples = 64: must be in [0, 63] samples (whole-sample "
             "measurement delay)\n");
   EXPECT_EQ(problems(kBase, {"plant.type=\"magnet\""}),
-            "--set: plant.type = \"magnet\": must be one of vcm, ss, tf, file (vcm)\n");
+            "--set: plant.type = \"magnet\": must be one of vcm, ss, tf, file, ieej_v1 (vcm)\n");
   EXPECT_EQ(problems(kBase, {"controllers.smlc.KL=-1"}),
             "--set: controllers.smlc.KL = -1: must be a finite number >= 0 A/um (K_L of Eq. "
             "(13), the learning gain)\n");
