@@ -284,6 +284,23 @@ std::optional<RepeatableMetrics> RepeatableAccumulator::finish() const {
   return m;
 }
 
+double rpe_harmonic_amplitude(const RepeatableMetrics& m, std::int64_t cycles) {
+  const auto n = static_cast<std::int64_t>(m.rpe.size());
+  if (cycles < 0 || 2 * cycles > n) {
+    throw std::invalid_argument("rpe_harmonic_amplitude: cycles = " + std::to_string(cycles) +
+                                ": must be 0 .. sectors/2 = " + std::to_string(n / 2));
+  }
+  // The angle reduced in integers ((cycles j) mod n): no precision lost on long revolutions.
+  std::complex<double> sum = 0;
+  for (std::int64_t j = 0; j < n; ++j) {
+    const double a =
+        2.0 * std::numbers::pi * static_cast<double>((cycles * j) % n) / static_cast<double>(n);
+    sum += m.rpe[static_cast<std::size_t>(j)] * std::polar(1.0, -a);
+  }
+  const double scale = cycles == 0 || 2 * cycles == n ? 1.0 : 2.0;
+  return scale * std::abs(sum) / static_cast<double>(n);
+}
+
 std::optional<RepeatableMetrics> repeatable_metrics(std::span<const double> pes,
                                                     std::int64_t sectors,
                                                     std::int64_t discard_samples) {

@@ -37,7 +37,8 @@ ojson list(const std::vector<double>& v) {
 // used, then rpe_pp, nrpe_3sigma, pes_3sigma in the scenario's position unit (_um, or _track)
 // and, with a track pitch, in % of it (_pct_tp). null when not computed (too short a run, a
 // repeat window that is not exact, a diverged controller).
-ojson repeatable_json(const analysis::ControllerMetrics& m, const scenario::Scenario& s) {
+ojson repeatable_json(const analysis::ControllerMetrics& m, const scenario::Scenario& s,
+                      const analysis::RecordGeometry& g) {
   if (!m.repeatable) return nullptr;
   const analysis::RepeatableMetrics& r = *m.repeatable;
   ojson o;
@@ -57,6 +58,18 @@ ojson repeatable_json(const analysis::ControllerMetrics& m, const scenario::Scen
     for (const auto& [name, v] : values) {
       o[std::string(name) + "_pct_tp"] = finite_or_null(100.0 * v / pitch);
     }
+  }
+  // With runout harmonics at the sensor: the RPE's amplitude at each (frequency key -> peak
+  // amplitude), what the learning removes from the PES.
+  if (!s.runout.harmonic_orders.empty()) {
+    ojson h = ojson::object();
+    for (const int n : s.runout.harmonic_orders) {
+      const std::int64_t cycles = static_cast<std::int64_t>(n) * g.window_periods;
+      if (2 * cycles > r.sectors) continue;
+      const double a = analysis::rpe_harmonic_amplitude(r, cycles);
+      h[analysis::frequency_key(n * s.disturbance.f0_hz)] = finite_or_null(track ? a / pitch : a);
+    }
+    o["rpe_harmonics" + unit] = h;
   }
   return o;
 }
@@ -104,7 +117,7 @@ std::string summary_json(const scenario::RunOutput& run) {
     mj["u_peak_a"] = opt(m.u_peak_a);
     mj["rpe_peak_to_peak_um"] = opt(m.rpe_peak_to_peak_um);
     mj["nrpe_3sigma_um"] = opt(m.nrpe_3sigma_um);
-    mj["repeatable"] = repeatable_json(m, s);
+    mj["repeatable"] = repeatable_json(m, s, run.geometry);
     mj["steady_window_s"] =
         m.steady_end > m.steady_begin
             ? ojson::array({static_cast<double>(m.steady_begin) / s.sample_rate_hz,

@@ -48,6 +48,53 @@ std::string headline_table(const RunOutput& run) {
                   c.learning ? num(factor, "%.6g").c_str() : "");
     out += line;
   }
+  return out + repeatable_table(run);
+}
+
+std::string repeatable_table(const RunOutput& run) {
+  const Scenario& s = run.scenario;
+  if (s.runout.empty()) return "";
+  const bool track = s.metrics.position_unit == "track";
+  const double pitch = s.metrics.track_pitch_um;
+  const double to_unit = track ? 1.0 / pitch : 1.0;
+  const std::string unit = track ? "track" : "um";
+  std::vector<int> orders;
+  for (const int n : s.runout.harmonic_orders) {
+    if (2 * static_cast<std::int64_t>(n) * run.geometry.window_periods <=
+        run.geometry.window_samples) {
+      orders.push_back(n);
+    }
+  }
+  std::string out = "\nrepeatable / non-repeatable PES (" + unit + "):\n";
+  char cell[64];
+  std::snprintf(cell, sizeof cell, "%-14s %12s %12s %12s", "controller", "RPEpp", "NRPE_3sigma",
+                "PES_3sigma");
+  out += cell;
+  for (const int n : orders) {
+    std::snprintf(cell, sizeof cell, " %12s", ("RPE@" + std::to_string(n) + "f0").c_str());
+    out += cell;
+  }
+  out += "\n";
+  for (const ControllerOutcome& c : run.controllers) {
+    std::snprintf(cell, sizeof cell, "%-14s", c.name.c_str());
+    out += cell;
+    const auto& r = c.metrics.repeatable;
+    const auto put = [&](const std::optional<double>& v) {
+      std::snprintf(cell, sizeof cell, " %12s", num(v).c_str());
+      out += cell;
+    };
+    const auto value = [&](double v) {
+      return r ? std::optional<double>(v * to_unit) : std::nullopt;
+    };
+    put(value(r ? r->rpe_pp : 0));
+    put(value(r ? r->nrpe_3sigma : 0));
+    put(value(r ? r->pes_3sigma : 0));
+    for (const int n : orders) {
+      put(r ? value(analysis::rpe_harmonic_amplitude(*r, n * run.geometry.window_periods))
+            : std::nullopt);
+    }
+    out += "\n";
+  }
   return out;
 }
 

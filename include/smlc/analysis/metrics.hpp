@@ -119,6 +119,12 @@ class RepeatableAccumulator {
   std::int64_t filled_ = 0;
 };
 
+/// Peak amplitude of the RPE's Fourier component of `cycles` whole cycles per revolution:
+/// (2 / sectors) |sum_j RPE[j] e^{-2 pi i cycles j / sectors}| (the mean for cycles = 0), in the
+/// RPE's unit. With a revolution of Q disturbance periods, harmonic n of f0 is cycles = n Q.
+/// Throws std::invalid_argument when cycles is not in 0 .. sectors/2.
+[[nodiscard]] double rpe_harmonic_amplitude(const RepeatableMetrics& m, std::int64_t cycles);
+
 /// The same in one call on a whole record.
 [[nodiscard]] std::optional<RepeatableMetrics> repeatable_metrics(std::span<const double> pes,
                                                                   std::int64_t sectors,
