@@ -78,6 +78,24 @@ set_target_properties(smlc_cli PROPERTIES OUTPUT_NAME smlc)
 target_link_libraries(smlc_cli PRIVATE smlc_lib smlc_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(smlc_cli PRIVATE SMLC_VERSION="${PROJECT_VERSION}"
                            SMLC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+# Sweeps across machines (issue 15): `mpirun -np K smlc sweep ...` splits the grid over the ranks.
+# On where Open MPI (Debian's libopenmpi-dev) is found; only the command-line tool links it.
+# Off by default under the sanitizers (Open MPI's own allocations read as leaks there).
+# (The CXX component: the project enables no C compiler; the MPI-2 C++ bindings are not used.)
+set(MPI_CXX_SKIP_MPICXX ON)
+find_package(MPI COMPONENTS CXX QUIET)
+set(smlc_mpi_default ${MPI_CXX_FOUND})
+if(SMLC_SANITIZE)
+  set(smlc_mpi_default OFF)
+endif()
+option(SMLC_WITH_MPI "Build smlc sweep's MPI split (mpirun -np K smlc sweep)" ${smlc_mpi_default})
+if(SMLC_WITH_MPI)
+  if(NOT MPI_CXX_FOUND)
+    message(FATAL_ERROR "SMLC_WITH_MPI=ON but no MPI was found (apt-get install libopenmpi-dev)")
+  endif()
+  target_link_libraries(smlc_cli PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(smlc_cli PRIVATE SMLC_WITH_MPI=1)
+endif()
 
 include(SmlcPython)  # issue 16: before tests/, which runs the module's pytest suite
 

@@ -18,6 +18,8 @@ packages=(
   pybind11-dev python3-dev python3-pytest python3-setuptools python3-wheel python3-venv
   # running file-permission tests as an unprivileged user
   util-linux
+  # sweeps across machines (issue 15): Open MPI's mpirun and the headers
+  openmpi-bin libopenmpi-dev
 )
 
 missing=()

@@ -35,6 +35,18 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/compile/CMakeLists.txt)
   add_subdirectory(compile)
 endif()
 
+# smlc sweep under mpirun (issue 15): 2 and 4 ranks on loopback give the single process's bytes;
+# a failing rank is reported with its runs, the others' rows kept. Label mpi.
+if(SMLC_WITH_MPI AND MPIEXEC_EXECUTABLE)
+  foreach(np 2 4 fail)
+    add_test(NAME mpi_sweep_${np}
+             COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_sweep.sh $<TARGET_FILE:smlc_cli>
+                     ${MPIEXEC_EXECUTABLE}
+                     ${PROJECT_SOURCE_DIR}/scenarios/examples/vcm_60hz_pd_vs_smlc.toml ${np})
+    set_tests_properties(mpi_sweep_${np} PROPERTIES LABELS mpi TIMEOUT 120)
+  endforeach()
+endif()
+
 # The shell examples of README.md's usage section and docs/*.md, run against the built tool.
 add_test(NAME docs_examples
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_examples.py ${PROJECT_SOURCE_DIR}

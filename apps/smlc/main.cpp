@@ -6,11 +6,14 @@
 #include <string>
 
 #include "commands.hpp"
+#include "mpi_world.hpp"
 #include "signals.hpp"
 #include "smlc/control/problem.hpp"
 #include "smlc/version.hpp"
 
 int main(int argc, char** argv) {
+  // Under mpirun / srun (built with SMLC_WITH_MPI): MPI starts here and ends when main returns.
+  const smlc::cli::MpiWorld mpi(&argc, &argv);
   smlc::cli::install_signal_cleanup();
   CLI::App app{"smlc: sliding-mode based learning control for repetitive disturbances"};
   app.set_version_flag("--version", "smlc " + smlc::version());

@@ -150,7 +150,8 @@ struct LaneSignal {
   LaneSignal(const SignalSpec& spec, double fs, const std::array<std::uint64_t, W>& seeds,
              const char* name)
       : buf(static_cast<std::size_t>(kBlock)) {
-    const int count = spec.noises.empty() ? 1 : W;
+    // (Shaped noise draws from the seed too: only a signal without either is shared.)
+    const int count = spec.noises.empty() && spec.shaped.empty() ? 1 : W;
     for (int l = 0; l < count; ++l) {
       gen.emplace_back(spec, fs, seeds[static_cast<std::size_t>(l)], name);
     }
@@ -247,7 +248,7 @@ void record_lane(const BatchSpec& spec, int l, std::int64_t k0, std::int64_t don
 __attribute__((target_clones("avx512f", "avx2", "default"))) bool account_block(
     const BatchSpec& spec, const std::array<std::size_t, W>& idx, int real, std::int64_t k0,
     std::int64_t n, const std::vector<L>& be, const std::vector<L>& bu,
-    const std::vector<LStatus>& bst, double bound, std::array<LaneAccount, W>& acc,
+    const std::vector<LStatus>& bst, const L& bound, std::array<LaneAccount, W>& acc,
     std::vector<RunResult>& results) {
   constexpr double kMax = std::numeric_limits<double>::max();
   LMask real_lanes(false);
@@ -259,7 +260,7 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) bool account_block(
   for (std::int64_t i = 0; i < n; ++i) {
     const auto k = static_cast<std::size_t>(i);
     // sim::ClosedLoop::check: |e| <= bound and |u| <= max (false for NaN)
-    bad = bad | !((lanes::abs(be[k]) <= L(bound)) & (lanes::abs(bu[k]) <= L(kMax)));
+    bad = bad | !((lanes::abs(be[k]) <= bound) & (lanes::abs(bu[k]) <= L(kMax)));
   }
   if (lanes::any(bad & real_lanes)) return false;
   L sum2, peak;
@@ -323,21 +324,49 @@ void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
   std::vector<L> bd(nb), bm(nb), br(nb), be(nb), bu(nb);
   std::vector<LStatus> bst(nb);
   const BlockIo io{bd.data(), bm.data(), br.data(), be.data(), bu.data(), bst.data()};
-  const double bound = spec.bound_um > 0 ? spec.bound_um : kNoBound;
+  L bounds;  // per lane (a run's own bound, else the batch's), as simulate() is given it
+  for (int l = 0; l < W; ++l) {
+    const std::optional<double>& own = spec.runs[idx[static_cast<std::size_t>(l)]].bound_um;
+    const double b = own ? *own : spec.bound_um;
+    bounds.set(l, b > 0 ? b : kNoBound);
+  }
   constexpr double kMax = std::numeric_limits<double>::max();
   std::array<LaneAccount, W> acc{};
+  std::array<std::int64_t, W> lane_done{};
+  std::vector<double> ce(spec.on_block ? nb : 0), cu(spec.on_block ? nb : 0);
+  // Each running lane's values of the block, streamed to on_block.
+  const auto stream = [&](std::int64_t k0) {
+    for (int l = 0; l < real && spec.on_block; ++l) {
+      const auto done = static_cast<std::size_t>(lane_done[static_cast<std::size_t>(l)]);
+      if (done == 0) continue;
+      for (std::size_t i = 0; i < done; ++i) {
+        ce[i] = be[i][l];
+        cu[i] = bu[i][l];
+      }
+      spec.on_block(LaneBlock{.run = idx[static_cast<std::size_t>(l)],
+                              .first_tick = k0,
+                              .e_um = {ce.data(), done},
+                              .u_a = {cu.data(), done}});
+    }
+  };
   for (std::int64_t k0 = 0; k0 < spec.ticks; k0 += kBlock) {
     const std::int64_t n = std::min(kBlock, spec.ticks - k0);
     gin.fill(n, bd.data());
     gmeas.fill(n, bm.data());
     gref.fill(n, br.data());
     advance_block(g, n, io);
-    if (account_block(spec, idx, real, k0, n, be, bu, bst, bound, acc, results)) continue;
+    if (account_block(spec, idx, real, k0, n, be, bu, bst, bounds, acc, results)) {
+      lane_done.fill(n);
+      stream(k0);
+      continue;
+    }
     bool any_running = false;
     for (int l = 0; l < real; ++l) {
       LaneAccount& ac = acc[static_cast<std::size_t>(l)];
+      lane_done[static_cast<std::size_t>(l)] = 0;
       if (!ac.running) continue;
       RunResult& res = results[idx[static_cast<std::size_t>(l)]];
+      const double bound = bounds[l];
       std::int64_t done = n;
       for (std::int64_t i = 0; i < n; ++i) {
         const double e = be[static_cast<std::size_t>(i)][l];
@@ -362,8 +391,10 @@ void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
       }
       record_lane(spec, l, k0, done, be, bu, ac, res);
       res.ticks_completed = k0 + done;
+      lane_done[static_cast<std::size_t>(l)] = done;
       any_running = any_running || ac.running;
     }
+    stream(k0);
     if (!any_running) break;
   }
   for (int l = 0; l < real; ++l) {
@@ -455,7 +486,7 @@ sim::SimulationSpec as_simulation(const BatchSpec& spec, std::size_t run) {
   s.record.e = spec.record_e;
   s.record.u = spec.record_u;
   s.record.decimation = spec.decimation;
-  s.divergence.bound_um = spec.bound_um;
+  s.divergence.bound_um = r.bound_um ? *r.bound_um : spec.bound_um;
   s.seed = r.seed;
   return s;
 }

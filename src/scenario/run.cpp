@@ -310,7 +310,6 @@ RunOutput run_scenario(const Scenario& s, const RunOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   out.sim = sim::simulate(spec);
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  double baseline_rms = std::nan("");
   for (std::size_t i = 0; i < s.controllers.size(); ++i) {
     ControllerOutcome& o = out.controllers[i];
     const sim::ControllerResult& r = out.sim.controllers[i];
@@ -319,6 +318,17 @@ RunOutput run_scenario(const Scenario& s, const RunOptions& options) {
     o.diverged_cause = r.status == sim::RunStatus::kDiverged ? to_string(r.diverged_cause) : "";
     o.metrics = acc[i].finish();
     if (split) o.metrics.repeatable = rep[i].finish();
+    if (options.psd && o.status == sim::RunStatus::kOk) {
+      if (auto psd = acc[i].psd()) o.psd = std::move(*psd);
+    }
+  }
+  finish_outcomes(out.controllers);
+  return out;
+}
+
+void finish_outcomes(std::vector<ControllerOutcome>& outcomes) {
+  double baseline_rms = std::nan("");
+  for (ControllerOutcome& o : outcomes) {
     if (o.status == sim::RunStatus::kDiverged) {
       // A diverged controller has no steady state: its window metrics are null.
       const auto periods = o.metrics.period_rms_um;
@@ -329,21 +339,14 @@ RunOutput run_scenario(const Scenario& s, const RunOptions& options) {
       o.metrics.period_peak_to_peak_um = p2p;
       o.metrics.u_peak_a = peak;
     }
-    if (options.psd && o.status == sim::RunStatus::kOk) {
-      if (auto psd = acc[i].psd()) o.psd = std::move(*psd);
-    }
     if (!o.learning && std::isnan(baseline_rms) && o.name.rfind("pd", 0) == 0 &&
         o.metrics.steady_rms_um) {
       baseline_rms = *o.metrics.steady_rms_um;
     }
   }
-  for (std::size_t i = 0; i < out.controllers.size(); ++i) {
-    ControllerOutcome& o = out.controllers[i];
-    if (o.status == sim::RunStatus::kOk) {
-      analysis::set_periods_to_fraction(o.metrics, baseline_rms);
-    }
+  for (ControllerOutcome& o : outcomes) {
+    if (o.status == sim::RunStatus::kOk) analysis::set_periods_to_fraction(o.metrics, baseline_rms);
   }
-  return out;
 }
 
 }  // namespace smlc::scenario

@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <mutex>
 #include <set>
 #include <stdexcept>
 #include <thread>
@@ -35,7 +34,8 @@ SweepAxis parse_axis(const std::string& text) {
   const auto bad = [&](const std::string& why) {
     return std::invalid_argument("--vary \"" + text + "\": " + why +
                                  " (expected key=start:stop:count[:log], for example "
-                                 "controllers.smlc.N=10:40:4)");
+                                 "controllers.smlc.N=10:40:4, or key=start:stop for every whole "
+                                 "value of an integer key, for example seed=1:64)");
   };
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0) throw bad("missing key=");
@@ -50,17 +50,35 @@ SweepAxis parse_axis(const std::string& text) {
     if (c == std::string::npos) break;
     start = c + 1;
   }
-  if (parts.size() < 3 || parts.size() > 4) throw bad("needs 3 or 4 fields after =");
+  if (parts.size() < 2 || parts.size() > 4) throw bad("needs 2, 3 or 4 fields after =");
+  const KeySpec* key_spec = find_key(a.key);
+  const bool whole = parts.size() == 2;  // key=start:stop: every whole value (integer keys)
+  if (whole && key_spec && key_spec->type != KeyType::kInt) {
+    throw bad("key=start:stop (every whole value) takes an integer key such as seed");
+  }
   try {
     std::size_t used = 0;
     a.start = std::stod(parts[0], &used);
     if (used != parts[0].size()) throw bad("start is not a number");
     a.stop = std::stod(parts[1], &used);
     if (used != parts[1].size()) throw bad("stop is not a number");
-    a.count = std::stoi(parts[2], &used);
-    if (used != parts[2].size()) throw bad("count is not an integer");
+    if (!whole) {
+      a.count = std::stoi(parts[2], &used);
+      if (used != parts[2].size()) throw bad("count is not an integer");
+    }
   } catch (const std::logic_error&) {
     throw bad("start, stop must be numbers and count an integer");
+  }
+  if (whole) {
+    if (a.start != std::floor(a.start) || a.stop != std::floor(a.stop)) {
+      throw bad("key=start:stop needs whole start and stop");
+    }
+    const double span = std::abs(a.stop - a.start) + 1;
+    if (span > kMaxSweepPoints) {
+      throw bad("key=start:stop spans " + io::shortest(span) + " values; a sweep takes at most " +
+                std::to_string(kMaxSweepPoints));
+    }
+    a.count = static_cast<int>(span);
   }
   if (parts.size() == 4) {
     if (parts[3] != "log") throw bad("the 4th field must be \"log\"");
@@ -185,7 +203,7 @@ std::string value_literal(const SweepAxis& a, double v) {
 SweepResult run_sweep(const std::string& file, const std::vector<std::string>& sets,
                       const std::vector<SweepAxis>& axes, int jobs, const std::atomic<bool>* stop,
                       const std::function<void(std::int64_t, std::int64_t)>& progress,
-                      std::shared_ptr<const std::string> text) {
+                      std::shared_ptr<const std::string> text, bool batched, int rank, int ranks) {
   check_axes(axes, sets);
   if (jobs < 0) {
     throw std::invalid_argument("jobs = " + std::to_string(jobs) +
@@ -205,6 +223,13 @@ SweepResult run_sweep(const std::string& file, const std::vector<std::string>& s
     grid = next;
   }
   r.total = static_cast<std::int64_t>(grid.size());
+  if (ranks < 1 || rank < 0 || rank >= ranks) {
+    throw std::invalid_argument("rank " + std::to_string(rank) + " of " + std::to_string(ranks) +
+                                ": must be 0 <= rank < ranks");
+  }
+  // This rank's static block of the grid (all of it for one rank).
+  r.first = r.total * rank / ranks;
+  r.last = r.total * (rank + 1) / ranks;
   // Load every point first (cheap): an invalid point stops the sweep before any run.
   LoadOptions base;
   base.overrides = sets;
@@ -223,6 +248,8 @@ SweepResult run_sweep(const std::string& file, const std::vector<std::string>& s
   for (const auto& n : names) {
     for (const auto& m : kMetricColumns) r.header.push_back(n + "." + m);
   }
+  const bool seed_axis =
+      std::any_of(axes.begin(), axes.end(), [](const SweepAxis& a) { return a.key == "seed"; });
   std::vector<Scenario> points;
   for (std::size_t i = 0; i < grid.size(); ++i) {
     LoadOptions o = base;
@@ -234,74 +261,75 @@ SweepResult run_sweep(const std::string& file, const std::vector<std::string>& s
       throw std::invalid_argument("grid point " + std::to_string(i) + ":\n" + lr.problems_text());
     }
     Scenario s = *lr.scenario;
-    s.seed = derive_seed(first.scenario->seed, i);
+    s.record.signals.clear();  // the table needs the metrics only
+    // A seed axis gives each run its seed (Monte Carlo: run i is `smlc run --set seed=v`);
+    // else run i draws from derive_seed(seed, i).
+    if (!seed_axis) s.seed = derive_seed(first.scenario->seed, i);
     points.push_back(std::move(s));
   }
-  std::vector<SweepRow> rows(grid.size());
-  std::vector<char> done(grid.size(), 0);
-  std::atomic<std::int64_t> next{0};
   std::atomic<std::int64_t> finished{0};
-  std::mutex progress_mutex;
   const auto t0 = std::chrono::steady_clock::now();
-  const auto worker = [&] {
-    while (true) {
-      if (stop && stop->load()) return;
-      const std::int64_t i = next.fetch_add(1);
-      if (i >= r.total) return;
-      const Scenario& s = points[static_cast<std::size_t>(i)];
-      SweepRow row;
-      row.index = i;
-      row.values = grid[static_cast<std::size_t>(i)];
-      row.seed = s.seed;
-      RunOptions ro;
-      ro.psd = false;
-      Scenario quiet = s;
-      quiet.record.signals.clear();  // the table needs the metrics only
-      const RunOutput out = run_scenario(quiet, ro);
-      for (const auto& c : out.controllers) {
-        const auto& m = c.metrics;
-        const auto cell = [](const std::optional<double>& v) {
-          return v && std::isfinite(*v) ? io::shortest(*v) : std::string();
-        };
-        const auto icell = [](const std::optional<int>& v) {
-          return v ? std::to_string(*v) : std::string();
-        };
-        std::optional<double> f0;
-        if (auto it = m.harmonics_um.find(s.disturbance.f0_hz); it != m.harmonics_um.end()) {
-          f0 = it->second;
-        }
-        std::optional<double> factor;
-        if (c.convergence) factor = c.convergence->exact.factor_per_period;
-        row.cells.insert(row.cells.end(), {cell(m.steady_rms_um), cell(m.peak_to_peak_um), cell(f0),
-                                           icell(m.periods_to_10pct), icell(m.periods_to_1pct),
-                                           cell(m.u_rms_a), to_string(c.status), cell(factor)});
-      }
-      rows[static_cast<std::size_t>(i)] = std::move(row);
-      done[static_cast<std::size_t>(i)] = 1;
-      const std::int64_t f = ++finished;
-      if (progress) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(f, r.total);
-      }
-    }
-  };
   if (jobs == 0) jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  jobs = static_cast<int>(std::min<std::int64_t>(jobs, std::max<std::int64_t>(r.total, 1)));
-  std::vector<std::thread> threads;
-  for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
-  for (auto& t : threads) t.join();
+  jobs =
+      static_cast<int>(std::min<std::int64_t>(jobs, std::max<std::int64_t>(r.last - r.first, 1)));
+  ManyOptions mo;
+  mo.threads = jobs;
+  mo.batched = batched;
+  mo.stop = stop;
+  mo.on_done = [&](std::size_t) {
+    const std::int64_t f = ++finished;
+    if (progress) progress(f, r.last - r.first);
+  };
+  const std::vector<Scenario> block(points.begin() + r.first, points.begin() + r.last);
+  const ManyOutput many = run_scenarios(block, mo);
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    if (done[i]) r.rows.push_back(std::move(rows[i]));
+  r.lane_groups = many.lane_groups;
+  for (std::size_t b = 0; b < block.size(); ++b) {
+    if (!many.outcomes[b]) continue;
+    const std::size_t i = static_cast<std::size_t>(r.first) + b;
+    const Scenario& s = points[i];
+    SweepRow row;
+    row.index = static_cast<std::int64_t>(i);
+    row.values = grid[i];
+    row.seed = s.seed;
+    for (const ControllerOutcome& c : *many.outcomes[b]) {
+      const auto& m = c.metrics;
+      const auto cell = [](const std::optional<double>& v) {
+        return v && std::isfinite(*v) ? io::shortest(*v) : std::string();
+      };
+      const auto icell = [](const std::optional<int>& v) {
+        return v ? std::to_string(*v) : std::string();
+      };
+      std::optional<double> f0;
+      if (auto it = m.harmonics_um.find(s.disturbance.f0_hz); it != m.harmonics_um.end()) {
+        f0 = it->second;
+      }
+      std::optional<double> factor;
+      if (c.convergence) factor = c.convergence->exact.factor_per_period;
+      row.cells.insert(row.cells.end(), {cell(m.steady_rms_um), cell(m.peak_to_peak_um), cell(f0),
+                                         icell(m.periods_to_10pct), icell(m.periods_to_1pct),
+                                         cell(m.u_rms_a), to_string(c.status), cell(factor)});
+    }
+    r.rows.push_back(std::move(row));
+    if (many.single_reason[b].empty()) {
+      ++r.batched;
+    } else {
+      ++r.single;
+      if (r.single_reason.empty()) r.single_reason = many.single_reason[b];
+    }
   }
-  r.partial = static_cast<std::int64_t>(r.rows.size()) < r.total;
+  r.partial = static_cast<std::int64_t>(r.rows.size()) < r.last - r.first;
   return r;
 }
 
-std::string sweep_csv(const SweepResult& r) {
+std::string sweep_header_csv(const SweepResult& r) {
   std::string out;
   for (std::size_t i = 0; i < r.header.size(); ++i) out += (i ? "," : "") + r.header[i];
-  out += "\n";
+  return out + "\n";
+}
+
+std::string sweep_rows_csv(const SweepResult& r) {
+  std::string out;
   for (const SweepRow& row : r.rows) {
     out += std::to_string(row.index);
     out += ",";
@@ -316,9 +344,19 @@ std::string sweep_csv(const SweepResult& r) {
     }
     out += "\n";
   }
+  return out;
+}
+
+std::string sweep_partial_line(std::int64_t finished, std::int64_t total, const std::string& why) {
+  return "# partial: " + std::to_string(finished) + " of " + std::to_string(total) +
+         " runs finished (" + why + ")\n";
+}
+
+std::string sweep_csv(const SweepResult& r) {
+  std::string out = sweep_header_csv(r) + sweep_rows_csv(r);
   if (r.partial) {
-    out += "# partial: " + std::to_string(r.rows.size()) + " of " + std::to_string(r.total) +
-           " runs finished (interrupted)\n";
+    out += sweep_partial_line(static_cast<std::int64_t>(r.rows.size()), r.last - r.first,
+                              "interrupted");
   }
   return out;
 }

@@ -96,7 +96,8 @@ struct LoopRun {
   PeriodStats stats;
   bool has_stats = false;
   std::int64_t next_record = 0;
-  double sum_u2 = 0, u_peak = 0, tail_peak = 0;
+  double sum_u2 = 0, u_peak = 0;
+  std::optional<SteadyPeak> peak;  // the baseline's (DivergenceSpec::baseline)
 };
 
 double first_periodic_period(const SignalSpec& s) {
@@ -220,7 +221,6 @@ void run_pass(const SimulationSpec& spec, std::vector<LoopRun>& runs,
       bs(kBlock), by(kBlock), mn(kBlock), bp(kBlock);
   const RecordSpec& rec = spec.record;
   const bool stream = static_cast<bool>(spec.on_block);
-  const std::int64_t tail_from = spec.ticks / 2;
   std::size_t next_event = 0;
   std::int64_t dropout_until = 0;
   for (std::int64_t k0 = 0; k0 < spec.ticks;) {
@@ -307,9 +307,10 @@ void run_pass(const SimulationSpec& spec, std::vector<LoopRun>& runs,
         const double u = bu[static_cast<std::size_t>(i)];
         run.sum_u2 += u * u;
         run.u_peak = std::max(run.u_peak, std::abs(u));
-        if (k0 + i >= tail_from) run.tail_peak = std::max(run.tail_peak, std::abs(e));
         if (run.has_stats) run.stats.add(k0 + i, e, u, res);
       }
+      if (run.peak)
+        run.peak->add(k0, std::span<const double>(be.data(), static_cast<std::size_t>(done)));
       for (; run.next_record < k0 + done; run.next_record += rec.decimation) {
         const auto i = static_cast<std::size_t>(run.next_record - k0);
         if (rec.e) res.trace.e_um.push_back(be[i]);
@@ -345,24 +346,6 @@ void run_pass(const SimulationSpec& spec, std::vector<LoopRun>& runs,
   }
 }
 
-// Steady peak |e| of a completed run (DivergenceSpec::baseline).
-double steady_peak(const ControllerResult& r, const LoopRun& run, double fs, double period_s) {
-  if (period_s > 0 && !r.period_peak_abs_um.empty()) {
-    const Rational q = find_small_rational(fs * period_s, 1000);
-    const std::int64_t per_window = q.den != 0 ? q.den : 1;
-    std::int64_t take = per_window;
-    while (take < 3) take += per_window;
-    const auto n = static_cast<std::int64_t>(r.period_peak_abs_um.size());
-    take = std::min(take, n);
-    double peak = 0;
-    for (std::int64_t j = n - take; j < n; ++j) {
-      peak = std::max(peak, r.period_peak_abs_um[static_cast<std::size_t>(j)]);
-    }
-    return peak;
-  }
-  return run.tail_peak;
-}
-
 bool starts_with(const std::string& s, const char* p) { return s.rfind(p, 0) == 0; }
 
 }  // namespace
@@ -373,6 +356,71 @@ bool init_lti_plant(LtiPlant<16>& plant, const StateSpace& sys, bool prefer_moda
   LtiPlant<16>::Form form;
   if (modal_form(sys, form).ok) (void)plant.use_modal(form);
   return true;
+}
+
+double metrics_period(const SimulationSpec& spec) {
+  return spec.metrics_period_s > 0 ? spec.metrics_period_s
+                                   : first_periodic_period(spec.input_disturbance);
+}
+
+int resolve_baseline(const SimulationSpec& spec) {
+  int baseline = spec.divergence.baseline;
+  if (baseline == -1) {
+    for (std::size_t i = 0; i < spec.controllers.size(); ++i) {
+      if (starts_with(spec.controllers[i].name, "pd")) {
+        baseline = static_cast<int>(i);
+        break;
+      }
+    }
+    for (std::size_t i = 0; i < spec.controllers.size() && baseline == -1; ++i) {
+      if (spec.controllers[i].kind == ControllerKind::kLti) baseline = static_cast<int>(i);
+    }
+  }
+  return baseline;
+}
+
+SteadyPeak::SteadyPeak(double sample_rate_hz, double period_s, std::int64_t ticks)
+    : fs_(sample_rate_hz), period_s_(period_s), tail_from_(ticks / 2) {
+  if (period_s_ > 0) next_ = period_start_tick(fs_, period_s_, 1);
+}
+
+void SteadyPeak::add(std::int64_t first_tick, std::span<const double> e_um) noexcept {
+  for (std::size_t i = 0; i < e_um.size(); ++i) {
+    const std::int64_t k = first_tick + static_cast<std::int64_t>(i);
+    const double ae = std::abs(e_um[i]);
+    if (period_s_ > 0) {
+      if (k == next_) {  // period j_ is complete (PeriodStats::add's rule)
+        peaks_.push_back(current_);
+        ++j_;
+        next_ = period_start_tick(fs_, period_s_, j_ + 1);
+        current_ = 0;
+        count_ = 0;
+      }
+      current_ = std::max(current_, ae);
+      ++count_;
+    }
+    if (k >= tail_from_) tail_ = std::max(tail_, ae);
+  }
+}
+
+double SteadyPeak::finish(std::int64_t ticks_done) const {
+  std::vector<double> peaks = peaks_;
+  // A period that ends exactly at the end of the run is complete.
+  if (period_s_ > 0 && ticks_done == next_ && count_ > 0) peaks.push_back(current_);
+  if (period_s_ > 0 && !peaks.empty()) {
+    const Rational q = find_small_rational(fs_ * period_s_, 1000);
+    const std::int64_t per_window = q.den != 0 ? q.den : 1;
+    std::int64_t take = per_window;
+    while (take < 3) take += per_window;
+    const auto n = static_cast<std::int64_t>(peaks.size());
+    take = std::min(take, n);
+    double peak = 0;
+    for (std::int64_t j = n - take; j < n; ++j) {
+      peak = std::max(peak, peaks[static_cast<std::size_t>(j)]);
+    }
+    return peak;
+  }
+  return tail_;
 }
 
 std::int64_t period_start_tick(double fs, double period_s, std::int64_t j) {
@@ -568,8 +616,7 @@ SimulationResult simulate(const SimulationSpec& spec) {
   out.sample_time_s = dt;
   out.ticks = spec.ticks;
   out.decimation = spec.record.decimation;
-  out.metrics_period_s = spec.metrics_period_s > 0 ? spec.metrics_period_s
-                                                   : first_periodic_period(spec.input_disturbance);
+  out.metrics_period_s = metrics_period(spec);
   const std::int64_t recorded = (spec.ticks + spec.record.decimation - 1) / spec.record.decimation;
   out.time_s.resize(static_cast<std::size_t>(recorded));
   for (std::int64_t i = 0; i < recorded; ++i) {
@@ -588,9 +635,14 @@ SimulationResult simulate(const SimulationSpec& spec) {
     if (spec.record.measurement) r.trace.y_um.reserve(n);
   }
   auto make_run = [&](int i, double bound) {
-    LoopRun run{
-        i, make_loop(spec, spec.controllers[static_cast<std::size_t>(i)], dt), {}, false, 0, 0, 0,
-        0};
+    LoopRun run{.index = i,
+                .loop = make_loop(spec, spec.controllers[static_cast<std::size_t>(i)], dt),
+                .stats = {},
+                .has_stats = false,
+                .next_record = 0,
+                .sum_u2 = 0,
+                .u_peak = 0,
+                .peak = std::nullopt};
     std::visit([&](auto& l) { l.bound_um = bound; }, run.loop);
     if (out.metrics_period_s > 0) {
       run.has_stats = true;
@@ -598,18 +650,7 @@ SimulationResult simulate(const SimulationSpec& spec) {
     }
     return run;
   };
-  int baseline = spec.divergence.baseline;
-  if (baseline == -1) {
-    for (std::size_t i = 0; i < spec.controllers.size(); ++i) {
-      if (starts_with(spec.controllers[i].name, "pd")) {
-        baseline = static_cast<int>(i);
-        break;
-      }
-    }
-    for (std::size_t i = 0; i < spec.controllers.size() && baseline == -1; ++i) {
-      if (spec.controllers[i].kind == ControllerKind::kLti) baseline = static_cast<int>(i);
-    }
-  }
+  const int baseline = resolve_baseline(spec);
   double bound = kNoBound;
   std::vector<LoopRun> runs;
   if (spec.divergence.bound_um > 0) {
@@ -617,9 +658,10 @@ SimulationResult simulate(const SimulationSpec& spec) {
   } else if (baseline >= 0) {
     std::vector<LoopRun> first;
     first.push_back(make_run(baseline, kNoBound));
+    first.front().peak = SteadyPeak(fs, out.metrics_period_s, spec.ticks);
     run_pass(spec, first, out.controllers);
-    const double peak = steady_peak(out.controllers[static_cast<std::size_t>(baseline)],
-                                    first.front(), fs, out.metrics_period_s);
+    const double peak = first.front().peak->finish(
+        out.controllers[static_cast<std::size_t>(baseline)].ticks_completed);
     const double b = spec.divergence.factor * peak;
     if (std::isfinite(b) && b > 0) bound = b;
   }

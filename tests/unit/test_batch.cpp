@@ -174,6 +174,42 @@ TEST(Batch, DivergenceStopsRunsAsSimulateDoes) {
   EXPECT_LT(ok, 9) << "the bound must stop some runs for this test to test anything";
 }
 
+// A sweep's runs each carry the bound their own baseline gave (RunSpec::bound_um), shaped noise
+// draws from each run's seed, and on_block streams every completed tick of every run: the same
+// values as the recorded traces.
+TEST(Batch, PerRunBoundsShapedNoiseAndStreamedBlocks) {
+  BatchSpec b = base_spec(2500);
+  smlc::ShapedNoise sh;
+  sh.filters.push_back({.frequency_hz = 4000.0, .damping = 0.05, .gain = 0.02, .stream_id = 9});
+  b.measurement.shaped.push_back(sh);
+  for (int i = 0; i < 10; ++i) {
+    RunSpec r;
+    r.plant = vcm(1.0, 1.0);
+    r.controller = i % 2 ? smlc_controller(1.0, 0.08) : pd_controller(1.0, 0.0);
+    r.seed = 50 + static_cast<std::uint64_t>(i);
+    // A bound of 1e-3 um is below the first periods' error of every run here: it stops them.
+    if (i % 3 == 0) r.bound_um = 1e-3;
+    b.runs.push_back(r);
+  }
+  b.threads = 2;
+  const int ok = expect_same_as_simulate(b);
+  EXPECT_EQ(ok, 6) << "the runs with the 1e-3 um bound stop, the others stay stable";
+  std::vector<std::vector<double>> streamed_e(b.runs.size()), streamed_u(b.runs.size());
+  b.on_block = [&](const smlc::batch::LaneBlock& v) {
+    auto& e = streamed_e.at(v.run);
+    EXPECT_EQ(static_cast<std::int64_t>(e.size()), v.first_tick) << "blocks in tick order";
+    e.insert(e.end(), v.e_um.begin(), v.e_um.end());
+    streamed_u[v.run].insert(streamed_u[v.run].end(), v.u_a.begin(), v.u_a.end());
+  };
+  const smlc::batch::BatchResult got = smlc::batch::run_batch(b);
+  for (std::size_t i = 0; i < b.runs.size(); ++i) {
+    EXPECT_EQ(first_difference(streamed_e[i], got.runs[i].e_um), -1) << "run " << i;
+    EXPECT_EQ(first_difference(streamed_u[i], got.runs[i].u_a), -1) << "run " << i;
+  }
+  // Shaped noise differs between seeds.
+  EXPECT_NE(first_difference(got.runs[1].e_um, got.runs[5].e_um), -1);
+}
+
 TEST(Batch, ResultsDoNotDependOnThreads) {
   BatchSpec b = base_spec(2000);
   b.measurement.noises.push_back({0.02, smlc::sim::kMeasurementNoiseStream});

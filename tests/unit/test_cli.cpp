@@ -109,6 +109,40 @@ TEST_F(Cli, RunTwiceGivesTheSameBytes) {
   }
 }
 
+// smlc sweep on the batched engine (issue 15).
+TEST_F(Cli, BytesDoNotDependOnJobsOrBatchingAndTheEngineIsStated) {
+  const std::string args = " " + example_ +
+                           " --vary seed=1:9 --set duration_periods=3 --set "
+                           "sensor.noise_std_um=0.05 --no-plot";
+  const Result one = sh("smlc sweep" + args + " --jobs 1 --out j1", dir_);
+  const Result two = sh("smlc sweep" + args + " --jobs 2 --out j2", dir_);
+  const Result single = sh("smlc sweep" + args + " --jobs 2 --no-batch --out s", dir_);
+  ASSERT_EQ(one.code, 0) << one.out;
+  ASSERT_EQ(two.code, 0) << two.out;
+  ASSERT_EQ(single.code, 0) << single.out;
+  const std::string t = smlc::io::read_text_file(dir_ / "j1/sweep.csv");
+  EXPECT_EQ(t, smlc::io::read_text_file(dir_ / "j2/sweep.csv"));
+  EXPECT_EQ(t, smlc::io::read_text_file(dir_ / "s/sweep.csv"));
+  // 9 PD baselines, then 9 SMLC runs: 2 lane groups each.
+  EXPECT_NE(two.out.find("9 runs on the batched engine (4 lane groups of 8"), std::string::npos)
+      << two.out;
+  EXPECT_NE(single.out.find("9 runs on the single simulator: the single simulator was asked for"),
+            std::string::npos)
+      << single.out;
+}
+
+TEST_F(Cli, RunsTheBatchedEngineCannotTakeFallBackStated) {
+  const std::string plugin =
+      std::string(SMLC_SOURCE_DIR) + "/scenarios/examples/vcm_pid_notch_plugin.toml";
+  const Result r =
+      sh("smlc sweep '" + plugin + "' --vary seed=1:2 --set duration_periods=2 --no-plot --out p",
+         dir_);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("2 runs on the single simulator: controllers.pid is an lti chain"),
+            std::string::npos)
+      << r.out;
+}
+
 TEST_F(Cli, SweepTableDoesNotDependOnJobs) {
   const std::string grid =
       " --vary controllers.smlc.N=10:25:2 --vary controllers.smlc.KL=0.02:0.1:2:log --no-plot "

@@ -22,7 +22,9 @@
 /// per-period metrics, more than one controller per run.
 /// Real-time: no (setup allocates); the inner loop never allocates.
 #include <cstdint>
+#include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -43,6 +45,18 @@ struct RunSpec {
   StateSpace plant;
   sim::ControllerSpec controller;  ///< kind and gains (name unused)
   std::uint64_t seed = 0;          ///< the run's seed: its noise streams as in simulate()
+  /// This run's divergence bound (um), overriding BatchSpec::bound_um (a sweep's runs each
+  /// take the bound their own baseline gave, as simulate() does); nullopt: the batch's.
+  std::optional<double> bound_um;
+};
+
+/// One block of one run's values, streamed (BatchSpec::on_block): ticks first_tick ..
+/// first_tick + size - 1, until the run stopped (a diverged tick is not included).
+struct LaneBlock {
+  std::size_t run = 0;  ///< index into BatchSpec::runs
+  std::int64_t first_tick = 0;
+  std::span<const double> e_um;  ///< true error
+  std::span<const double> u_a;   ///< command after the actuator limit
 };
 
 struct BatchSpec {
@@ -62,6 +76,10 @@ struct BatchSpec {
   /// (as simulate() with no "pd" baseline and divergence.bound_um = 0).
   double bound_um = 0.0;
   int threads = 1;  ///< worker threads (0: one per hardware thread); results do not depend on it
+  /// Optional: called after each block for each running run, from the worker thread of the
+  /// run's lane group (the calls of one run come from one thread, in tick order; different
+  /// runs' calls may come from different threads at once).
+  std::function<void(const LaneBlock&)> on_block;
 };
 
 /// Result of one run: the fields of sim::ControllerResult that the batch computes, with the

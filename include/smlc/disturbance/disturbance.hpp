@@ -30,6 +30,7 @@ namespace smlc {
 
 /// One harmonic of a composite sinusoid: amplitude sin(2 pi order f0 t + phase_rad).
 struct Harmonic {
+  friend bool operator==(const Harmonic&, const Harmonic&) = default;
   int order = 1;           ///< h >= 1: multiple of the fundamental
   double amplitude = 0.0;  ///< peak amplitude (signal unit)
   double phase_rad = 0.0;  ///< phase at t = 0, rad
@@ -37,6 +38,7 @@ struct Harmonic {
 
 /// Eq. (23) generalised: bias + sum_h a_h sin(2 pi h f0 t + phi_h).
 struct CompositeSinusoid {
+  friend bool operator==(const CompositeSinusoid&, const CompositeSinusoid&) = default;
   double f0_hz = 60.0;  ///< fundamental (the disturbance's, key f0_hz; not the controller's T)
   double bias = 0.0;    ///< constant part (signal unit)
   std::vector<Harmonic> harmonics;
@@ -49,6 +51,7 @@ struct CompositeSinusoid {
 /// Repeatable runout: the samples of one period (equally spaced in phase, samples[0] at phase 0)
 /// of fundamental f0, linearly interpolated and periodic.
 struct RunoutTable {
+  friend bool operator==(const RunoutTable&, const RunoutTable&) = default;
   double f0_hz = 60.0;
   std::vector<double> samples;  ///< at least 2
 };
@@ -57,6 +60,7 @@ struct RunoutTable {
 /// sector), repeated every values.size() samples: sample k takes values[k mod size], with no
 /// interpolation (the IEEJ benchmark's RRO table).
 struct SectorTable {
+  friend bool operator==(const SectorTable&, const SectorTable&) = default;
   std::vector<double> values;  ///< at least 1
 };
 
@@ -64,6 +68,7 @@ struct SectorTable {
 /// w = 2 pi frequency_hz (unit gain at resonance), ZOH-discretised at the generator's rate and
 /// driven by gain x n[k], n unit white noise from stream `stream_id`.
 struct Resonance {
+  friend bool operator==(const Resonance&, const Resonance&) = default;
   double frequency_hz = 1000.0;
   double damping = 0.01;        ///< zeta, in (0, 1)
   double gain = 0.0;            ///< the drive's standard deviation per sample (signal unit)
@@ -74,11 +79,13 @@ struct Resonance {
 /// white noise. Filter states start at zero. Output y[k] = C x[k] of each filter (a ZOH
 /// discretisation is strictly proper: y[k] depends on the drive up to k - 1).
 struct ShapedNoise {
+  friend bool operator==(const ShapedNoise&, const ShapedNoise&) = default;
   std::vector<Resonance> filters;
 };
 
 /// Zero-mean Gaussian white noise, one independent value per controller sample.
 struct WhiteNoise {
+  friend bool operator==(const WhiteNoise&, const WhiteNoise&) = default;
   double std_dev = 0.0;         ///< standard deviation (signal unit)
   std::uint64_t stream_id = 0;  ///< random stream: seeded with derive_seed(seed, stream_id)
 };
@@ -86,6 +93,7 @@ struct WhiteNoise {
 /// A sum of components. Periodic components are indexed in this order: sinusoids first, then
 /// runout tables (the index events use).
 struct SignalSpec {
+  friend bool operator==(const SignalSpec&, const SignalSpec&) = default;
   std::vector<CompositeSinusoid> sinusoids;
   std::vector<RunoutTable> runouts;
   std::vector<WhiteNoise> noises;

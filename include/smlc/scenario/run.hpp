@@ -4,6 +4,7 @@
 /// prediction of each learning controller, the run, and the metrics of DESIGN.md sections 6-7
 /// computed from the streamed record (every sample, whatever the recording decimation).
 /// Real-time: no.
+#include <atomic>
 #include <functional>
 #include <optional>
 #include <string>
@@ -83,6 +84,43 @@ struct RunOutput {
 void predict_convergence(const Scenario& s, std::vector<ControllerOutcome>& out,
                          std::vector<std::string>& warnings,
                          const std::function<void(const std::string&)>& progress = {});
+
+/// What run_scenario() does to the outcomes once every controller ran (status and metrics
+/// set): a diverged controller's window metrics are null; periods_to_10pct / periods_to_1pct
+/// against the first "pd..." controller's steady RMS.
+void finish_outcomes(std::vector<ControllerOutcome>& outcomes);
+
+/// Why the batched engine (batch/batch.hpp) cannot run this scenario, "" when it can: it takes
+/// LTI plants without an initial state, pd/pid and smlc controllers, no [[events]] and no input
+/// at the plant rate (input noise or flutter at the plant rate).
+[[nodiscard]] std::string batch_refusal(const Scenario& s, const sim::SimulationSpec& spec);
+
+struct ManyOptions {
+  int threads = 1;                           ///< worker threads (>= 1)
+  bool batched = true;                       ///< false: every scenario on the single simulator
+  const std::atomic<bool>* stop = nullptr;   ///< polled between runs and between batches
+  std::function<void(std::size_t)> on_done;  ///< scenario i finished (calls serialised)
+};
+
+struct ManyOutput {
+  /// Per scenario: each controller's outcome as run_scenario(s, {analyze, no psd}) gives it
+  /// (status, metrics, convergence), bit for bit; nullopt when stopped before it finished.
+  /// Batched runs compute no spectrum and no repeatable / non-repeatable split.
+  std::vector<std::optional<std::vector<ControllerOutcome>>> outcomes;
+  /// "" for a scenario run on the batched engine; else why it ran on the single simulator.
+  std::vector<std::string> single_reason;
+  int lane_groups = 0;  ///< lane groups the batched engine ran (both passes)
+};
+
+/// Runs many scenarios (smlc sweep's grid): those the batched engine takes are packed into lane
+/// groups (runs that share rate, length, signals, sensor, actuator and divergence rule; each
+/// run its own plant, gains and seed) spread over the threads; the others run on
+/// run_scenario() on the threads. Each run's divergence bound comes from its own scenario's
+/// baseline as in simulate(): the baselines run in a first batch. The convergence prediction
+/// of each distinct configuration (the scenario without its seed) is computed once. The results
+/// do not depend on threads or on batching.
+[[nodiscard]] ManyOutput run_scenarios(const std::vector<Scenario>& scenarios,
+                                       const ManyOptions& options);
 
 /// Runs the scenario. Throws std::runtime_error when the simulator refuses the spec (a bug:
 /// the scenario was validated) and std::invalid_argument passes through.

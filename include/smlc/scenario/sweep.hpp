@@ -48,11 +48,16 @@ struct SweepRow {
 };
 
 struct SweepResult {
-  std::vector<std::string> header;  ///< index, seed, the axes' keys, then the metric columns
-  std::vector<SweepRow> rows;       ///< completed rows, in index order
-  std::int64_t total = 0;
-  bool partial = false;  ///< stopped (SIGINT) before every run finished
+  std::vector<std::string> header;   ///< index, seed, the axes' keys, then the metric columns
+  std::vector<SweepRow> rows;        ///< completed rows, in index order
+  std::int64_t total = 0;            ///< points of the whole grid
+  std::int64_t first = 0, last = 0;  ///< the block this rank ran: points first .. last - 1
+  bool partial = false;              ///< stopped (SIGINT) before every run of the block finished
   double wall_s = 0;
+  std::int64_t batched = 0;   ///< rows run on the batched engine
+  std::int64_t single = 0;    ///< rows run on the single simulator
+  std::string single_reason;  ///< why (the first such row's reason)
+  int lane_groups = 0;        ///< lane groups the batched engine ran
 };
 
 /// Runs the grid on `jobs` threads (0 = all cores; negative: std::invalid_argument; never more
@@ -61,13 +66,25 @@ struct SweepResult {
 /// Every grid point is validated with the scenario's rules first: throws std::invalid_argument
 /// listing the problems of the first point that has any. `text`: the file's text when already
 /// read (the file is then not opened again: a FIFO is read once); else it is read once here.
+/// The points the batched engine takes run in lane groups (scenario::run_scenarios), the
+/// others, or all with batched = false, on the single simulator: the same rows either way.
+/// rank / ranks (MPI, `mpirun -np ranks smlc sweep`): every point is loaded and validated, and
+/// the static block total*rank/ranks .. total*(rank+1)/ranks - 1 of the grid is run; the
+/// blocks' rows, concatenated in rank order, are the single process's rows.
 [[nodiscard]] SweepResult run_sweep(
     const std::string& file, const std::vector<std::string>& sets,
     const std::vector<SweepAxis>& axes, int jobs, const std::atomic<bool>* stop = nullptr,
     const std::function<void(std::int64_t, std::int64_t)>& progress = {},
-    std::shared_ptr<const std::string> text = nullptr);
+    std::shared_ptr<const std::string> text = nullptr, bool batched = true, int rank = 0,
+    int ranks = 1);
 
 /// The table as CSV; a partial table ends with a "# partial: N of M runs finished" line.
 [[nodiscard]] std::string sweep_csv(const SweepResult& r);
+/// The parts of sweep_csv(): the header line; the rows' lines; the partial line (why: what
+/// stopped it, in parentheses).
+[[nodiscard]] std::string sweep_header_csv(const SweepResult& r);
+[[nodiscard]] std::string sweep_rows_csv(const SweepResult& r);
+[[nodiscard]] std::string sweep_partial_line(std::int64_t finished, std::int64_t total,
+                                             const std::string& why);
 
 }  // namespace smlc::scenario

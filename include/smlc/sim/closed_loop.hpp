@@ -145,6 +145,7 @@ inline constexpr int kMaxSensorDelaySamples = 63;
 /// Sensor: quantisation to a resolution and a whole-sample delay (noise is added by the caller,
 /// from its own seeded generator, before quantisation).
 struct SensorConfig {
+  friend bool operator==(const SensorConfig&, const SensorConfig&) = default;
   double resolution_um = 0.0;  ///< quantisation step (mid-tread: r floor(y/r + 1/2)); 0 = none
   int delay_samples = 0;       ///< whole-sample measurement delay D, 0..kMaxSensorDelaySamples
 };
@@ -152,6 +153,7 @@ struct SensorConfig {
 /// Actuator: a current limit on the controller's command (the input disturbance is added
 /// after the limit: it is a force on the plant, not a command through the amplifier).
 struct ActuatorConfig {
+  friend bool operator==(const ActuatorConfig&, const ActuatorConfig&) = default;
   double limit_a = 0.0;  ///< |u| <= limit_a, A; 0 = no limit
 };
 

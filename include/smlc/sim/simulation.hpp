@@ -224,4 +224,33 @@ bool init_lti_plant(LtiPlant<16>& plant, const StateSpace& sys, bool prefer_moda
 [[nodiscard]] std::int64_t period_start_tick(double sample_rate_hz, double period_s,
                                              std::int64_t j);
 
+/// The period of the per-period metrics simulate() uses (SimulationResult::metrics_period_s):
+/// spec.metrics_period_s, or 1/f0 of the first periodic input component, or 0.
+[[nodiscard]] double metrics_period(const SimulationSpec& spec);
+
+/// The index of the baseline controller simulate() uses (DivergenceSpec::baseline, -1 resolved:
+/// the first "pd..." controller, else the first kLti), or -1 when there is none.
+[[nodiscard]] int resolve_baseline(const SimulationSpec& spec);
+
+/// The baseline's steady peak |e| (DivergenceSpec::baseline's rule), streamed: max |e| over
+/// the last whole repeat windows covering at least 3 metric periods (complete periods only), or
+/// over the second half of the run when there is no metric period or no complete period.
+/// simulate() uses it for its baseline; the batched sweep feeds it the same samples.
+class SteadyPeak {
+ public:
+  SteadyPeak() = default;
+  /// fs, the metric period (0: none) and the run's length in ticks.
+  SteadyPeak(double sample_rate_hz, double period_s, std::int64_t ticks);
+  /// The true error of ticks first_tick .. first_tick + e.size() - 1, in order.
+  void add(std::int64_t first_tick, std::span<const double> e_um) noexcept;
+  /// The peak once ticks_done ticks were added.
+  [[nodiscard]] double finish(std::int64_t ticks_done) const;
+
+ private:
+  double fs_ = 0, period_s_ = 0;
+  std::int64_t tail_from_ = 0, j_ = 0, next_ = 0, count_ = 0;
+  double current_ = 0, tail_ = 0;
+  std::vector<double> peaks_;  // max |e| of each complete period
+};
+
 }  // namespace smlc::sim

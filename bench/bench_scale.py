@@ -1,0 +1,135 @@
+#!/usr/bin/python3
+"""How smlc scales (issue 15): the single loop, the batched engine per core and on all cores,
+and a 64-run Monte Carlo sweep (`smlc sweep --vary seed=1:64`) on one process and on 1 and 2
+MPI ranks, each with its ratio to the single loop, measured in this one run.
+
+Two tables:
+1. Google Benchmark medians (5 repetitions): BM_ClosedLoopSmlc (the single loop, samples/s),
+   BM_BatchedSmlc/1 and /2 (the batched engine on 1 and 2 threads, simulation-samples/s: the
+   same workload per lane). The ratio is to BM_ClosedLoopSmlc.
+2. The 64-run sweep, runs/s, the median of 3 repetitions of the whole command's wall time
+   (process start, loading, convergence analysis, runs, table; mpirun's start included for the
+   MPI rows): one process on the single simulator (--no-batch --jobs 1), batched on 1 thread
+   and on every core, and `mpirun -np 1` / `-np 2` (--jobs 1 per rank). The ratio is to the
+   single-simulator row. Every row's sweep.csv must have the bytes of the first.
+
+Run by hand or by `cmake --build build --target bench`:
+    /usr/bin/python3 bench/bench_scale.py --bench build/smlc_bench --smlc build/smlc
+        [--mpiexec mpirun] [--scenario scenarios/examples/vcm_60hz_pd_vs_smlc.toml]
+Exit status: 0, 1 when a row's table differs from the first's, 2 for bad arguments.
+"""
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+
+def medians(bench):
+    out = subprocess.run(
+        [bench, "--benchmark_filter=^(BM_ClosedLoopSmlc|BM_BatchedSmlc/[12]/real_time)$",
+         "--benchmark_repetitions=5", "--benchmark_report_aggregates_only=true",
+         "--benchmark_format=json"], check=True, capture_output=True, text=True).stdout
+    rates, isa = {}, ""
+    for b in json.loads(out)["benchmarks"]:
+        if b.get("aggregate_name") == "median":
+            rates[b["run_name"]] = b["items_per_second"]
+            isa = b.get("label", isa) or isa
+    return rates, isa
+
+
+def mpi_env():
+    env = dict(os.environ)
+    # Loopback in a container: shared memory and self transports, more ranks than cores allowed.
+    env.setdefault("OMPI_MCA_btl", "self,vader")
+    env.setdefault("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
+    env.setdefault("OMPI_MCA_rmaps_base_oversubscribe", "1")
+    return env
+
+
+def sweep_rate(cmd, tmp, reps, env=None):
+    """Median runs/s (64 runs / wall time) over reps runs; the table of the last one."""
+    times = []
+    for _ in range(reps):
+        shutil.rmtree(os.path.join(tmp, "out"), ignore_errors=True)
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, cwd=tmp, env=env, capture_output=True)
+        times.append(time.perf_counter() - t0)
+    with open(os.path.join(tmp, "out", "sweep.csv"), "rb") as f:
+        table = f.read()
+    return 64 / statistics.median(times), table
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--bench", default=os.path.join("build", "smlc_bench"))
+    ap.add_argument("--smlc", default=os.path.join("build", "smlc"))
+    ap.add_argument("--mpiexec", default=shutil.which("mpirun") or "")
+    ap.add_argument("--scenario",
+                    default=os.path.join(ROOT, "scenarios", "examples", "vcm_60hz_pd_vs_smlc.toml"))
+    ap.add_argument("--reps", type=int, default=3, help="sweep repetitions (default 3)")
+    args = ap.parse_args()
+    for p in (args.bench, args.smlc):
+        if not (os.path.isfile(p) and os.access(p, os.X_OK)):
+            print("bench_scale.py: %s: not an executable file" % p, file=sys.stderr)
+            return 2
+    bench = os.path.abspath(args.bench)
+    smlc = os.path.abspath(args.smlc)
+    scenario = os.path.abspath(args.scenario)
+    cores = os.cpu_count() or 1
+
+    rates, isa = medians(bench)
+    single = rates["BM_ClosedLoopSmlc"]
+    print("instruction set of the batched loop: %s (chosen at run time; the rest of the build "
+          "is generic x86-64); %d cores" % (isa, cores))
+    print()
+    print("| engine | samples/s (median of 5) | ratio to the single loop |")
+    print("|---|---:|---:|")
+    print("| single loop (BM_ClosedLoopSmlc) | %.3g | 1 |" % single)
+    for name, label in (("BM_BatchedSmlc/1/real_time", "batched, 1 thread (per core)"),
+                        ("BM_BatchedSmlc/2/real_time", "batched, 2 threads (all cores)")):
+        if name in rates:
+            print("| %s (%s) | %.3g | %.2f |" % (label, name, rates[name], rates[name] / single))
+
+    base = [smlc, "sweep", scenario, "--vary", "seed=1:64", "--set", "sensor.noise_std_um=0.05",
+            "--no-plot", "--out", "out"]
+    rows = [("one process, single simulator (--no-batch --jobs 1)", base + ["--no-batch",
+                                                                         "--jobs", "1"], None),
+            ("one process, batched, 1 thread (--jobs 1)", base + ["--jobs", "1"], None),
+            ("one process, batched, all cores (--jobs %d)" % cores, base + ["--jobs", str(cores)],
+             None)]
+    if args.mpiexec:
+        root = ["--allow-run-as-root"] if os.getuid() == 0 else []
+        for np_ in (1, 2):
+            rows.append(("mpirun -np %d, batched, --jobs 1 per rank" % np_,
+                         [args.mpiexec] + root + ["--oversubscribe", "-np", str(np_)] + base +
+                         ["--jobs", "1"], mpi_env()))
+    print()
+    print("64-run sweep (smlc sweep --vary seed=1:64, 20 periods of 60 Hz at 100 kHz, PD + SMLC "
+          "per run), wall time of the whole command, median of %d:" % args.reps)
+    print()
+    print("| sweep | runs/s | ratio to the single simulator | same sweep.csv |")
+    print("|---|---:|---:|---|")
+    ok = True
+    with tempfile.TemporaryDirectory() as tmp:
+        first_rate, first_table = None, None
+        for label, cmd, env in rows:
+            rate, table = sweep_rate(cmd, tmp, args.reps, env)
+            if first_rate is None:
+                first_rate, first_table = rate, table
+            same = table == first_table
+            ok = ok and same
+            print("| %s | %.3g | %.2f | %s |" % (label, rate, rate / first_rate,
+                                                 "yes" if same else "NO"))
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
