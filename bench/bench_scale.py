@@ -7,11 +7,12 @@ Two tables:
 1. Google Benchmark medians (5 repetitions): BM_ClosedLoopSmlc (the single loop, samples/s),
    BM_BatchedSmlc/1 and /2 (the batched engine on 1 and 2 threads, simulation-samples/s: the
    same workload per lane). The ratio is to BM_ClosedLoopSmlc.
-2. The 64-run sweep, runs/s, the median of 3 repetitions of the whole command's wall time
-   (process start, loading, convergence analysis, runs, table; mpirun's start included for the
-   MPI rows): one process on the single simulator (--no-batch --jobs 1), batched on 1 thread
-   and on every core, and `mpirun -np 1` / `-np 2` (--jobs 1 per rank). The ratio is to the
-   single-simulator row. Every row's sweep.csv must have the bytes of the first.
+2. The 64-run sweep, runs/s of the whole command's wall time and runs per CPU-second (user +
+   system, the MPI ranks included), medians of 3 repetitions (process start, loading,
+   convergence analysis, runs, table; mpirun's start included for the MPI rows): one process
+   on the single simulator (--no-batch --jobs 1), batched on 1 thread and on every core, and
+   `mpirun -np 1` / `-np 2` (--jobs 1 per rank). The ratios are to the single-simulator row.
+   Every row's sweep.csv must have the bytes of the first.
 
 Run by hand or by `cmake --build build --target bench`:
     /usr/bin/python3 bench/bench_scale.py --bench build/smlc_bench --smlc build/smlc
@@ -21,6 +22,7 @@ Exit status: 0, 1 when a row's table differs from the first's, 2 for bad argumen
 import argparse
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -55,16 +57,20 @@ def mpi_env():
 
 
 def sweep_rate(cmd, tmp, reps, env=None):
-    """Median runs/s (64 runs / wall time) over reps runs; the table of the last one."""
-    times = []
+    """Median runs/s of wall time and runs per CPU second (user + system of the command and
+    every process it waited for: the MPI ranks too) over reps runs; the table of the last."""
+    walls, cpus = [], []
     for _ in range(reps):
         shutil.rmtree(os.path.join(tmp, "out"), ignore_errors=True)
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, cwd=tmp, env=env, capture_output=True)
-        times.append(time.perf_counter() - t0)
+        walls.append(time.perf_counter() - t0)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpus.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
     with open(os.path.join(tmp, "out", "sweep.csv"), "rb") as f:
         table = f.read()
-    return 64 / statistics.median(times), table
+    return 64 / statistics.median(walls), 64 / statistics.median(cpus), table
 
 
 def main():
@@ -115,19 +121,23 @@ def main():
     print("64-run sweep (smlc sweep --vary seed=1:64, 20 periods of 60 Hz at 100 kHz, PD + SMLC "
           "per run), wall time of the whole command, median of %d:" % args.reps)
     print()
-    print("| sweep | runs/s | ratio to the single simulator | same sweep.csv |")
-    print("|---|---:|---:|---|")
+    print("| sweep | runs/s (wall) | ratio | runs per CPU-second | ratio | same sweep.csv |")
+    print("|---|---:|---:|---:|---:|---|")
     ok = True
     with tempfile.TemporaryDirectory() as tmp:
-        first_rate, first_table = None, None
+        first, first_table = None, None
         for label, cmd, env in rows:
-            rate, table = sweep_rate(cmd, tmp, args.reps, env)
-            if first_rate is None:
-                first_rate, first_table = rate, table
+            wall, cpu, table = sweep_rate(cmd, tmp, args.reps, env)
+            if first is None:
+                first, first_table = (wall, cpu), table
             same = table == first_table
             ok = ok and same
-            print("| %s | %.3g | %.2f | %s |" % (label, rate, rate / first_rate,
-                                                 "yes" if same else "NO"))
+            print("| %s | %.3g | %.2f | %.3g | %.2f | %s |" %
+                  (label, wall, wall / first[0], cpu, cpu / first[1], "yes" if same else "NO"))
+    print()
+    print("ratio: to the first row (one process on the single simulator), measured in this run. "
+          "runs per CPU-second: 64 / (user + system time of the command and its ranks): the "
+          "cost per run whatever else the machine runs; runs/s (wall): what a user waits")
     return 0 if ok else 1
 
 
