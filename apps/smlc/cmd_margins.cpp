@@ -37,9 +37,19 @@ void add_margins_command(CLI::App& app) {
       return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
     };
     for (const auto& c : s.controllers) {
-      const PidConfig pid = scenario::linear_part(c);
-      const StabilityMargins m = analysis::loop_margins(plant, pid, 0);
-      const bool stable = analysis::closed_loop_stable(plant, pid, 0);
+      StabilityMargins m;
+      bool stable = false;
+      if (c.is_lti() || c.is_plugin()) {
+        // Its chain C(z) (single-rate: a multirate chain is refused by scenario_response, exit
+        // 2, rather than given the margins of a PD with zero gains).
+        m = stability_margins(scenario::scenario_response(s, c.name, analysis::Response::kLoop));
+        stable =
+            is_stable(scenario::scenario_response(s, c.name, analysis::Response::kDisturbance));
+      } else {
+        const PidConfig pid = scenario::linear_part(c);
+        m = analysis::loop_margins(plant, pid, 0);
+        stable = analysis::closed_loop_stable(plant, pid, 0);
+      }
       if (opt->json) {
         auto& j = out[c.name];
         j["closed_loop_stable"] = stable;

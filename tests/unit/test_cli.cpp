@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <tuple>
@@ -241,6 +242,29 @@ TEST_F(Cli, RunsOfAScenarioEachGetAFolder) {
                         "f0_1hz, f0_5hz, f0_10hz, f0_20hz, f0_50hz)"),
             std::string::npos)
       << m2.out;
+}
+
+// margins of lti controllers come from their chain C(z), not from a PD with zero gains: a
+// single-rate chain gets finite margins (the PID + notch example run at one rate), a multirate
+// chain is refused (exit 2, the key and why) instead of printed as "UNSTABLE ... nan".
+TEST_F(Cli, MarginsOfLtiControllersUseTheirChain) {
+  const std::string f = "scenarios/examples/vcm_pid_notch_plugin.toml";
+  const Result one = sh("smlc margins --scenario " + f +
+                            " --set plant.substeps=1 --set blocks.notch1.rate_hz=50000"
+                            " --set blocks.notch2.rate_hz=50000 --json",
+                        dir_);
+  ASSERT_EQ(one.code, 0) << one.out;
+  const auto j = nlohmann::json::parse(one.out.substr(one.out.find('{')));
+  for (const char* c : {"pid", "smlc_pid"}) {
+    EXPECT_TRUE(j[c]["closed_loop_stable"].get<bool>()) << c;
+    ASSERT_TRUE(j[c]["phase_margin_deg"].is_number()) << one.out;
+    EXPECT_GT(j[c]["phase_margin_deg"].get<double>(), 20.0) << c;  // a tuned loop, not 0 or inf
+    EXPECT_TRUE(j[c]["crossover_hz"].is_number()) << c;
+  }
+  const Result multi = sh("smlc margins --scenario " + f, dir_);
+  EXPECT_EQ(multi.code, 2) << multi.out;
+  EXPECT_NE(multi.out.find("a multirate loop has no single-rate response"), std::string::npos)
+      << multi.out;
 }
 
 // Every scenario file of the repository validates and runs (each of its [[runs]]); without
