@@ -32,7 +32,10 @@ targets=("$@")
 
 build=${SMLC_FUZZ_BUILD:-build-fuzz}
 command -v clang++-14 >/dev/null || { echo "fuzz.sh: clang++-14 not found (Debian: clang-14 libclang-rt-14-dev)" >&2; exit 2; }
-cmake -S fuzz -B "$build" -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+# -O1 with line tables (the sanitizers' recommended level): the fixed iteration counts below
+# still run in about a minute per target, and the instrumented build compiles in half the time.
+cmake -S fuzz -B "$build" -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG" >/dev/null
 cmake --build "$build" -j"$(nproc)" --target "${targets[@]/#/fuzz_}"
 
 # Iterations of the test step, chosen for about a minute per target on a 2-core machine.

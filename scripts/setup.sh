@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   # build
-  cmake g++ make pkg-config clang-format
+  cmake g++ make pkg-config clang-format ccache
   # libraries the code links or includes
   libeigen3-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libmatio-dev libspectra-dev
   # tests and benchmarks
