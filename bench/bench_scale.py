@@ -4,7 +4,7 @@ and a 64-run Monte Carlo sweep (`smlc sweep --vary seed=1:64`) on one process an
 MPI ranks, each with its ratio to the single loop, measured in this one run.
 
 Two tables:
-1. Google Benchmark medians (5 repetitions): BM_ClosedLoopSmlc (the single loop, samples/s),
+1. Google Benchmark medians (the 7 repetitions the benchmarks set): BM_ClosedLoopSmlc (the single loop, samples/s),
    BM_BatchedSmlc/1 and /2 (the batched engine on 1 and 2 threads, simulation-samples/s: the
    same workload per lane). The ratio is to BM_ClosedLoopSmlc.
 2. The 64-run sweep, runs/s of the whole command's wall time and runs per CPU-second (user +
@@ -36,13 +36,14 @@ ROOT = os.path.dirname(HERE)
 
 def medians(bench):
     out = subprocess.run(
-        [bench, "--benchmark_filter=^(BM_ClosedLoopSmlc|BM_BatchedSmlc/[12]/real_time)$",
-         "--benchmark_repetitions=5", "--benchmark_report_aggregates_only=true",
+        [bench, "--benchmark_filter=^(BM_ClosedLoopSmlc|BM_BatchedSmlc)(/|$)",
          "--benchmark_format=json"], check=True, capture_output=True, text=True).stdout
     rates, isa = {}, ""
     for b in json.loads(out)["benchmarks"]:
         if b.get("aggregate_name") == "median":
-            rates[b["run_name"]] = b["items_per_second"]
+            # the benchmarks set their own repetitions (7): "BM_BatchedSmlc/1/repeats:7/..."
+            name = "/".join(p for p in b["run_name"].split("/") if not p.startswith("repeats:"))
+            rates[name] = b["items_per_second"]
             isa = b.get("label", isa) or isa
     return rates, isa
 
@@ -96,7 +97,7 @@ def main():
     print("instruction set of the batched loop: %s (chosen at run time; the rest of the build "
           "is generic x86-64); %d cores" % (isa, cores))
     print()
-    print("| engine | samples/s (median of 5) | ratio to the single loop |")
+    print("| engine | samples/s (median of 7) | ratio to the single loop |")
     print("|---|---:|---:|")
     print("| single loop (BM_ClosedLoopSmlc) | %.3g | 1 |" % single)
     for name, label in (("BM_BatchedSmlc/1/real_time", "batched, 1 thread (per core)"),
