@@ -16,6 +16,7 @@
 #include "smlc/kernel/lti_controller.hpp"
 #include "smlc/kernel/lti_stepper.hpp"
 #include "smlc/kernel/pid.hpp"
+#include "smlc/kernel/repetitive.hpp"
 #include "smlc/kernel/smlc.hpp"
 
 namespace {
@@ -179,6 +180,53 @@ TEST(RealTime, SmlcAllOptionsAndPeriodChangeNoAllocation) {
   c.leakage_per_s = 0.5;
   c.u_limit_a = 0.004;
   run_smlc(c, true);
+}
+
+// The Fourier basis (basis = fourier, N = 2H + 1 global regressors): table, closed form (an
+// irrational period; the table disabled), phase lead and a period change (closed form after it).
+smlc::SmlcConfig fourier(int harmonics, double period_s, double sp_over_h) {
+  smlc::SmlcConfig c = config(2 * harmonics + 1, period_s, sp_over_h);
+  c.basis = smlc::BasisKind::kFourier;
+  return c;
+}
+TEST(RealTime, SmlcFourierTableNoAllocation) { run_smlc(fourier(5, 1.0 / 60.0, 1.5), false); }
+TEST(RealTime, SmlcFourierClosedFormLeadAndPeriodChangeNoAllocation) {
+  run_smlc(fourier(20, 1.0 / 61.37, 0.0), false);
+  smlc::SmlcConfig c = fourier(3, 1.0 / 60.0, 0.0);
+  c.max_table_entries = 0;
+  c.lead_samples = 9;
+  c.boundary_layer = 300.0;
+  c.u_limit_a = 0.004;
+  run_smlc(c, true);
+}
+
+// The repetitive controller (kernel/repetitive.hpp): alone with a Q-filter and a lead, and
+// plugged into a PD chain; non-finite inputs included.
+static_assert(noexcept(std::declval<smlc::RepetitiveController<double>&>().step(0.0)));
+static_assert(noexcept(std::declval<smlc::RepetitivePlugin<double>&>().step(0.0)));
+static_assert(noexcept(std::declval<smlc::RepetitivePlugin<double>&>().step_substep(1)));
+TEST(RealTime, RepetitiveNoAllocation) {
+  const smlc::RepetitiveConfig rc{.period_s = 1.0 / 60.0,
+                                  .kr = 0.5,
+                                  .lead_samples = 5,
+                                  .q_half_order = 16,
+                                  .q_cutoff_hz = 3000.0};
+  smlc::RepetitiveController<double> c;
+  ASSERT_EQ(c.init(rc, kDt), smlc::InitStatus::kOk);
+  smlc::RepetitivePlugin<double> p;
+  const std::array<double, 2> num{3.43259478, -3.383}, den{1.0, 0.0};
+  std::array<smlc::RepetitivePlugin<double>::Block, 1> pd{};
+  ASSERT_EQ(pd[0].init_tf(num, den), smlc::InitStatus::kOk);
+  ASSERT_EQ(p.init(rc, kDt, pd, 1), smlc::InitStatus::kOk);
+  double sink = 0;
+  const long n = allocations_during([&] {
+    for (int k = 0; k < kSteps; ++k) {
+      sink += c.step(error_at(k)).w;
+      sink += p.step(error_at(k)).u;
+    }
+  });
+  EXPECT_EQ(n, 0);
+  EXPECT_TRUE(std::isfinite(sink));
 }
 
 TEST(RealTime, SmlcTwoDofNoAllocation) {
