@@ -892,7 +892,9 @@ FrequencyCheck frequency_check(const ConvergenceInputs& in) {
     out.phase_limit_hz = 0.5 * (lo + hi);
   }
   const double period = in.smlc.period_s;
-  out.basis_content_hz = in.smlc.N / (2.0 * period);
+  // Hats: content up to about N/(2T); the Fourier basis: exactly its harmonics, H/T.
+  out.basis_content_hz = in.smlc.basis == BasisKind::kFourier ? fourier_harmonics(in.smlc) / period
+                                                              : in.smlc.N / (2.0 * period);
   out.basis_beyond_limit = out.basis_content_hz > out.phase_limit_hz;
   for (int h = 1; h <= in.smlc.N / 2; ++h) {
     const double fh = h / period;
@@ -925,8 +927,17 @@ ExactCheck exact_check(const ConvergenceInputs& in) {
       out.dimension <= in.dense_max_dim && dim * static_cast<double>(w.p) <= in.dense_max_steps;
   EigenMethod method = in.method;
   if (!model->learns()) method = EigenMethod::kDense;  // only G's states: small
+  const bool fourier = in.smlc.basis == BasisKind::kFourier;
   if (method == EigenMethod::kAuto) {
-    method = dense_small ? EigenMethod::kDense : EigenMethod::kStructured;
+    // The structured method uses the hats' shift symmetry: the Fourier basis has none (a shift
+    // rotates its coefficients), so beyond the dense size it takes the iterative method.
+    method = dense_small ? EigenMethod::kDense
+                         : (fourier ? EigenMethod::kIterative : EigenMethod::kStructured);
+  }
+  if (method == EigenMethod::kStructured && fourier) {
+    throw std::invalid_argument(
+        "convergence analysis: the structured method needs the hat basis' shift symmetry; "
+        "basis = fourier takes --method dense or iterative");
   }
   std::string structured_note;
   std::optional<StructuredMap> sm;

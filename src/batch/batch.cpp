@@ -416,7 +416,7 @@ bool same_group(const RunSpec& a, const RunSpec& b, bool modal_a, bool modal_b) 
   }
   const SmlcConfig& x = a.controller.smlc;
   const SmlcConfig& y = b.controller.smlc;
-  return x.N == y.N && x.period_s == y.period_s && x.sp_s == y.sp_s &&
+  return x.N == y.N && x.basis == y.basis && x.period_s == y.period_s && x.sp_s == y.sp_s &&
          x.kernel_normalization == y.kernel_normalization && x.lead_samples == y.lead_samples &&
          x.allow_undersampled_basis == y.allow_undersampled_basis &&
          x.max_table_entries == y.max_table_entries &&

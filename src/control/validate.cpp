@@ -143,21 +143,57 @@ std::vector<Problem> find_problems(const SmlcConfig& c, double sample_time_s,
   col.non_negative("KL", c.KL, "A/um", "K_L of Eq. (13), the learning gain");
   const bool period_ok =
       col.positive("period_s", c.period_s, "s", "T, the learning period of Eq. (14)");
-  const bool n_ok = c.N >= 2 && c.N <= kMaxShapeFunctions;
-  if (c.N < 2) {
+  const bool fourier = c.basis == BasisKind::kFourier;
+  const bool n_ok = fourier
+                        ? c.N >= 3 && c.N % 2 == 1 && fourier_harmonics(c) <= kMaxFourierHarmonics
+                        : c.N >= 2 && c.N <= kMaxShapeFunctions;
+  std::vector<Problem> dt_problems;
+  const bool dt_ok = check_sample_time(dt_problems, sample_time_s);
+  if (c.basis != BasisKind::kHat && !fourier) {
+    col.add("basis", std::to_string(static_cast<int>(c.basis)), "must be hat or fourier");
+  } else if (fourier) {
+    // The Fourier basis of the paper's Section 4: N = 2H + 1 coefficients (1, cos, sin).
+    const int h = fourier_harmonics(c);
+    if (c.N < 3 || c.N % 2 == 0) {
+      col.add("H", std::to_string(h),
+              "must be >= 1: the number of harmonics of the Fourier basis (N = 2H + 1 = " +
+                  std::to_string(c.N) + " coefficients must be odd and >= 3)");
+    } else if (h > kMaxFourierHarmonics) {
+      col.add("H", std::to_string(h),
+              "must be <= " + std::to_string(kMaxFourierHarmonics) +
+                  " harmonics (every coefficient is updated every sample: the step costs O(H))");
+    } else if (period_ok && dt_ok && !basis_fits(c, c.period_s, sample_time_s)) {
+      const std::string rule =
+          "must be < T/(2 dt) = " + format_value(c.period_s / (2 * sample_time_s)) +
+          " so that the highest harmonic H/T = " + format_value(h / c.period_s) +
+          " Hz lies below the Nyquist frequency 1/(2 dt) = " + format_value(0.5 / sample_time_s) +
+          " Hz";
+      if (c.allow_undersampled_basis) {
+        col.add("H", std::to_string(h),
+                rule + "; allowed by allow_undersampled_basis = true, for demonstration only",
+                Problem::Severity::kWarning);
+      } else {
+        col.add("H", std::to_string(h), rule);
+      }
+    }
+    if (std::isfinite(c.leakage_per_s) && c.leakage_per_s != 0) {
+      col.add("leakage_per_s", format_value(c.leakage_per_s),
+              "must be 0 with basis = fourier (the leakage is defined through the hats' "
+              "positive regressor, whose mean is 1/N; the Fourier regressors have mean 0)");
+    }
+  }
+  if (!fourier && c.N < 2) {
     col.add("N", std::to_string(c.N),
             "must be >= 2: the number of independent shape functions on the periodic axis "
             "(Eq. 14)");
-  } else if (c.N > kMaxShapeFunctions) {
+  } else if (!fourier && c.N > kMaxShapeFunctions) {
     col.add("N", std::to_string(c.N),
             "must be <= " + std::to_string(kMaxShapeFunctions) +
                 " shape functions (the limit of a controller's setup memory: its coefficients "
                 "and z table grow with N; a basis whose support d = 2T/N spans two samples has "
                 "N = T/dt)");
   }
-  std::vector<Problem> dt_problems;
-  const bool dt_ok = check_sample_time(dt_problems, sample_time_s);
-  if (period_ok && n_ok && dt_ok) {
+  if (!fourier && period_ok && n_ok && dt_ok) {
     const double h = c.period_s / c.N;
     // Same 1e-12 relative slack as the kernel's check_config: T/N computed from a T that is a
     // whole number of samples must not be refused for its last bit.
@@ -206,7 +242,8 @@ std::vector<Problem> find_problems(const SmlcConfig& c, double sample_time_s,
                    "phi of sat(s/phi); 0 = sgn(s), the paper's law");
   if (col.non_negative("leakage_per_s", c.leakage_per_s, "1/s",
                        "the mean decay rate sigma of the coefficients; 0 = no leakage") &&
-      n_ok && dt_ok && c.leakage_per_s > 0 && !(c.leakage_per_s * sample_time_s * c.N < 1.0)) {
+      !fourier && n_ok && dt_ok && c.leakage_per_s > 0 &&
+      !(c.leakage_per_s * sample_time_s * c.N < 1.0)) {
     col.add("leakage_per_s", format_value(c.leakage_per_s),
             "must be < 1/(N dt) = " + format_value(1.0 / (c.N * sample_time_s)) +
                 " 1/s so that a coefficient's per-sample decay factor 1 - sigma N dt z_i/scale "

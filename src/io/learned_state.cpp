@@ -106,6 +106,12 @@ class Parser {
     return static_cast<int>(v);
   }
   std::size_t line() const { return line_; }
+  /// Whether the next line's first word is `key` (an optional line).
+  [[nodiscard]] bool next_is(const std::string& key) const {
+    if (line_ >= count_) return false;
+    const std::string_view l = lines_.text[line_];
+    return l.substr(0, key.size()) == key && l.size() > key.size() && l[key.size()] == ' ';
+  }
 
  private:
   const Lines& lines_;
@@ -132,7 +138,9 @@ std::uint64_t learned_state_fingerprint(const LearnedState& s) {
   const std::string text = "K=" + num(s.K) + ";Lambda=" + num(s.Lambda) + ";Gamma=" + num(s.Gamma) +
                            ";Q=" + num(s.Q) + ";KL=" + num(s.KL) +
                            ";kernel_normalization=" + norm_name(s.kernel_normalization) +
-                           ";sp_over_h=" + sp + ";plant=" + hex64(s.plant_hash);
+                           ";sp_over_h=" + sp + ";plant=" + hex64(s.plant_hash) +
+                           // Only a Fourier basis adds its name: hat files keep their bytes.
+                           (s.basis == BasisKind::kFourier ? ";basis=fourier" : "");
   return fnv1a64(text);
 }
 
@@ -150,6 +158,7 @@ std::string serialize_learned_state(const LearnedState& s) {
   line("Q " + num(s.Q));
   line("KL " + num(s.KL));
   line(std::string("kernel_normalization ") + norm_name(s.kernel_normalization));
+  if (s.basis == BasisKind::kFourier) line("basis fourier");  // absent: the hats
   line("sp_over_h " + num(s.sp_over_h));
   line("norm_scale " + num(s.norm_scale));
   line("plant_fnv1a64 " + hex64(s.plant_hash));
@@ -193,6 +202,7 @@ void check_values(const LearnedState& s, const std::string& source) {
   cfg.N = s.n;
   cfg.period_s = s.period_s;
   cfg.kernel_normalization = s.kernel_normalization;
+  cfg.basis = s.basis;
   cfg.allow_undersampled_basis = true;  // the file's N was accepted when it was learned
   cfg.sp_s = std::isfinite(s.sp_over_h) && s.sp_over_h >= 0 && s.n > 0
                  ? s.sp_over_h * s.period_s / s.n
@@ -312,6 +322,11 @@ LearnedState parse_learned_state(std::string_view text, const std::string& sourc
       p.fail("kernel_normalization '" + k + "' must be unit_area or peak_one");
     }
   }
+  if (p.next_is("basis")) {  // optional (files of the hat basis have no such line)
+    const std::string b = p.expect("basis", 1)[1];
+    if (b != "fourier") p.fail("basis '" + b + "' must be fourier (the hats have no basis line)");
+    s.basis = BasisKind::kFourier;
+  }
   s.sp_over_h = p.real(p.expect("sp_over_h", 1)[1]);
   s.norm_scale = p.real(p.expect("norm_scale", 1)[1]);
   if (!(s.norm_scale > 0) || !std::isfinite(s.norm_scale)) p.fail("norm_scale must be > 0");
@@ -384,6 +399,11 @@ std::string check_compatible(const LearnedState& saved, const LearnedState& cur,
   differ_num("Gamma", saved.Gamma, cur.Gamma);
   differ_num("Q", saved.Q, cur.Q);
   differ_num("KL", saved.KL, cur.KL);
+  if (saved.basis != cur.basis) {
+    const auto name = [](BasisKind b) { return b == BasisKind::kFourier ? "fourier" : "hat"; };
+    diffs.push_back(std::string("basis: file ") + name(saved.basis) + ", controller " +
+                    name(cur.basis));
+  }
   if (saved.kernel_normalization != cur.kernel_normalization) {
     diffs.push_back(std::string("kernel_normalization: file ") +
                     norm_name(saved.kernel_normalization) + ", controller " +

@@ -349,8 +349,23 @@ std::vector<KeySpec> build_table() {
     k.push_back({key("Q"), T::kFloat, "A", "0", "switching gain Q of Eq. (10)", 0});
     k.push_back({key("KL"), T::kFloat, "A/um", "", "learning gain K_L of Eq. (13), required", 0});
     k.push_back({key("N"), T::kInt, "-", "",
-                 "independent shape functions on the period (Eq. 14: h = T/N, d = 2h), required",
+                 "independent shape functions on the period (Eq. 14: h = T/N, d = 2h), required "
+                 "with basis = \"hat\"",
                  2});
+    k.push_back({key("basis"),
+                 T::kString,
+                 "-",
+                 "\"hat\"",
+                 "shape functions: hat (N hats of support 2T/N, Eq. 14) or fourier (1, cos and sin "
+                 "of harmonics 1..H: N = 2H + 1 coefficients, all learned every sample; Sec. 4)",
+                 -kInf,
+                 kInf,
+                 false,
+                 {"hat", "fourier"}});
+    k.push_back({key("H"), T::kInt, "-", "",
+                 "harmonics of the Fourier basis (H/T below Nyquist), required with basis = "
+                 "\"fourier\" (then N is not given)",
+                 1});
     k.push_back({key("period_s"), T::kFloat, "s", "1/disturbance.f0_hz",
                  "the learning period T the controller assumes", 0, kInf, true});
     k.push_back({key("sp_s"), T::kFloat, "s", "0 (or from sp_over_h)",

@@ -884,15 +884,32 @@ ControllerConfig build_controller(Loader& L, const std::string& name, const Scen
     return c;
   }
   required("KL", "the learning gain K_L of Eq. (13), A/um");
-  required("N", "the number of shape functions on the period (Eq. 14)");
+  const bool fourier = L.str(pre + "basis", "hat") == "fourier";
+  if (!fourier) {
+    required("N", "the number of shape functions on the period (Eq. 14)");
+  } else {
+    required("H", "the number of harmonics of the Fourier basis (N = 2H + 1 coefficients)");
+    if (L.given(pre + "N")) {
+      L.add(pre + "N", L.shown(pre + "N"),
+            "is the hat basis' size; with basis = \"fourier\" give H, the harmonics (N = 2H + 1)");
+    }
+  }
   SmlcConfig& k = c.smlc;
+  k.basis = fourier ? BasisKind::kFourier : BasisKind::kHat;
   k.K = L.num(pre + "K", 0.0);
   k.Lambda = L.num(pre + "Lambda", 0.0);
   k.Gamma = L.num(pre + "Gamma", 0.0);
   k.Q = L.num(pre + "Q", 0.0);
   k.KL = L.num(pre + "KL", 0.0);
-  k.N = static_cast<int>(
-      std::clamp<std::int64_t>(L.integer(pre + "N", 2), 0, std::int64_t{kMaxShapeFunctions} + 1));
+  if (fourier) {
+    // Clamped so that N = 2H + 1 fits an int; find_problems reports H out of its bounds.
+    k.N = 2 * static_cast<int>(std::clamp<std::int64_t>(L.integer(pre + "H", 1), 0,
+                                                        std::int64_t{kMaxFourierHarmonics} + 1)) +
+          1;
+  } else {
+    k.N = static_cast<int>(
+        std::clamp<std::int64_t>(L.integer(pre + "N", 2), 0, std::int64_t{kMaxShapeFunctions} + 1));
+  }
   k.period_s = L.num(pre + "period_s", s.period_s());
   if (L.given(pre + "sp_s") && L.given(pre + "sp_over_h")) {
     L.add(pre + "sp_over_h", L.shown(pre + "sp_over_h"),
@@ -1141,11 +1158,15 @@ void build_events(Loader& L, Scenario& s) {
         for (const auto& c : s.controllers) {
           if (!c.learning || (!e.controller.empty() && c.name != e.controller)) continue;
           if (c.smlc.N >= 2 && !s.allow_undersampled_basis &&
-              e.value / c.smlc.N < (1 - 1e-12) / fs) {
+              !basis_fits(c.smlc, e.value, 1 / fs)) {
             L.add(pre + ".period_s", format_value(e.value),
-                  "controllers." + c.name + " needs T/N >= dt = " + format_value(1 / fs) +
-                      " s with N = " + std::to_string(c.smlc.N) +
-                      " (Eq. 14: the support d = 2T/N spans at least two samples)");
+                  c.smlc.basis == BasisKind::kFourier
+                      ? "controllers." + c.name + " needs T > 2 H dt = " +
+                            format_value(2 * fourier_harmonics(c.smlc) / fs) +
+                            " s (its highest harmonic H/T below the Nyquist frequency)"
+                      : "controllers." + c.name + " needs T/N >= dt = " + format_value(1 / fs) +
+                            " s with N = " + std::to_string(c.smlc.N) +
+                            " (Eq. 14: the support d = 2T/N spans at least two samples)");
           }
         }
       }

@@ -194,6 +194,11 @@ ojson resolved_tree(const Scenario& s) {
     g["lead_samples"] = k.lead_samples;
     g["boundary_layer"] = k.boundary_layer;
     g["leakage_per_s"] = k.leakage_per_s;
+    if (k.basis == BasisKind::kFourier) {  // absent: the hats (the paper's bytes unchanged)
+      g["basis"] = "fourier";
+      g["H"] = fourier_harmonics(k);
+      g.erase("N");
+    }
     if (c.is_plugin()) {  // the learning plug-in (absent: the paper's SMLC, bytes unchanged)
       g.erase("K");
       if (c.learn_from == "feedback") {

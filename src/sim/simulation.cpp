@@ -568,9 +568,11 @@ std::vector<std::string> find_simulation_problems(const SimulationSpec& spec) {
           const bool learns =
               cs.kind == ControllerKind::kSmlc || cs.kind == ControllerKind::kPlugin;
           if (!learns || (ev.index != -1 && ev.index != int(c))) continue;
-          if (!cs.smlc.allow_undersampled_basis && ev.value / cs.smlc.N < (1 - 1e-12) / fs) {
+          if (!cs.smlc.allow_undersampled_basis && !basis_fits(cs.smlc, ev.value, 1 / fs)) {
             out.push_back(pre + ".value = " + num(ev.value) + " s: controller '" + cs.name +
-                          "' needs T/N >= dt = " + num(1 / fs) + " s (Eq. 14, d >= 2 dt)");
+                          (cs.smlc.basis == BasisKind::kFourier
+                               ? "' needs T > 2 H dt (H/T below Nyquist)"
+                               : "' needs T/N >= dt = " + num(1 / fs) + " s (Eq. 14, d >= 2 dt)"));
           }
         }
         break;

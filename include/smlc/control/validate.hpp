@@ -27,13 +27,21 @@ namespace smlc {
 ///  - leakage_per_s finite, >= 0 and < 1/(N dt) (the per-sample decay factor stays in (0, 1));
 ///  - max_table_entries >= 0.
 ///  - N <= kMaxShapeFunctions (setup memory: the coefficients and the z table grow with N);
-///  - lead_samples below the samples of a period T/dt (a lead of a period is no lead).
+///  - lead_samples below the samples of a period T/dt (a lead of a period is no lead);
+///  - basis = fourier (reported under H, the harmonics, N = 2H + 1): 1 <= H <=
+///  kMaxFourierHarmonics,
+///    H/T below the Nyquist frequency 1/(2 dt) (a warning with allow_undersampled_basis), no
+///    leakage; the hat-only rules on N (h >= dt, N <= kMaxShapeFunctions) do not apply.
 [[nodiscard]] std::vector<Problem> find_problems(const SmlcConfig& config, double sample_time_s,
                                                  const std::string& key_prefix = "");
 
 /// The most shape functions a controller takes (2^20: 8 MiB of coefficients; the largest basis
 /// with d = 2T/N of two samples at 100 kHz has N = T/dt, 100 000 for a 1 s period).
 inline constexpr int kMaxShapeFunctions = 1 << 20;
+
+/// The most harmonics of a Fourier basis (basis = fourier: N = 2H + 1 coefficients, all of them
+/// updated every sample, so the step costs O(H): 2049 coefficients is about 10 us per sample).
+inline constexpr int kMaxFourierHarmonics = 1024;
 
 /// Every problem of a PD/PID configuration (K, Lambda, Gamma, u_limit_a finite and >= 0).
 [[nodiscard]] std::vector<Problem> find_problems(const PidConfig& config, double sample_time_s,

@@ -48,7 +48,8 @@ struct LearnedState {
   double sample_time_s = 0;  ///< dt, s
   double K = 0, Lambda = 0, Gamma = 0, Q = 0, KL = 0;
   KernelNormalization kernel_normalization = KernelNormalization::kUnitArea;
-  double sp_over_h = 0;           ///< kernel span in knot spacings
+  BasisKind basis = BasisKind::kHat;  ///< a line `basis fourier` only for the Fourier basis
+  double sp_over_h = 0;               ///< kernel span in knot spacings
   double norm_scale = 1;          ///< z scale the coefficients were learned with (1 or sp/2 in s)
   std::uint64_t plant_hash = 0;   ///< FNV-1a 64 of the plant description
   std::uint64_t fingerprint = 0;  ///< FNV-1a 64 of the gains and the plant description
@@ -94,6 +95,7 @@ template <typename Scalar, int Dof>
   s.Q = cfg.Q;
   s.KL = cfg.KL;
   s.kernel_normalization = cfg.kernel_normalization;
+  s.basis = cfg.basis;
   s.sp_over_h = c.span_over_spacing();
   s.norm_scale = c.normalization_scale();
   s.plant_hash = fnv1a64(plant_description);

@@ -22,6 +22,12 @@ enum class KernelNormalization : unsigned char {
   kPeakOne = 1,   ///< Ker peaks at 1: equivalent to scaling K_L by (sp/2)^2
 };
 
+/// Which shape functions Phi_i the learned feedforward is built on.
+enum class BasisKind : unsigned char {
+  kHat = 0,      ///< N periodic hats of support 2T/N (Eq. 14; the paper's basis, the default)
+  kFourier = 1,  ///< the Fourier series of the paper's Section 4: 1, cos, sin of harmonics 1..H
+};
+
 namespace basis {
 
 /// Hat function Phi(u) = max(0, 1 - |u|), u in units of h (Fig. 2).
@@ -87,6 +93,31 @@ inline long first_active(double x, double sp_over_h) noexcept {
 /// for peak-one and 1 for unit area.
 inline double z_at(double x, long j, double sp_over_h, double norm_scale) noexcept {
   return norm_scale * z_unit_area(x - static_cast<double>(j), 0.5 * sp_over_h);
+}
+
+/// Fourier basis (BasisKind::kFourier), N = 2H + 1 coefficients, global support:
+///   Phi_0 = 1,  Phi_{2h-1}(t) = cos(2 pi h t/T),  Phi_{2h}(t) = sin(2 pi h t/T),  h = 1..H.
+/// The kernel of Fig. 4 (unit-area triangle of base sp, centred, wrapping the period) maps each
+/// harmonic onto itself, scaled by its Fourier transform at h/T and without phase:
+///   z_i = G_h Phi_i,  G_h = (sin(x)/x)^2,  x = pi h sp / (2T)  (G_0 = 1; sp = 0: G_h = 1),
+/// times norm_scale (1, or sp/2 in s for peak one), as for the hats.
+inline double fourier_gain(int harmonic, double sp_over_period) noexcept {
+  const double x = 3.14159265358979323846 * harmonic * sp_over_period * 0.5;
+  if (!(x > 0)) return 1.0;
+  const double r = std::sin(x) / x;
+  return r * r;
+}
+
+/// The Fourier regressor z_i at phase fraction f in [0, 1) (index i in 0 .. 2H), given the
+/// harmonic's gain (fourier_gain() x norm_scale). The angle is reduced to one turn first
+/// ((h f) mod 1), so that its rounding does not grow with h.
+inline double fourier_z(double fraction, int index, double gain) noexcept {
+  if (index == 0) return gain;
+  const int h = (index + 1) / 2;
+  double turns = static_cast<double>(h) * fraction;
+  turns -= std::floor(turns);
+  const double angle = 6.28318530717958647692 * turns;
+  return gain * ((index & 1) != 0 ? std::cos(angle) : std::sin(angle));
 }
 
 }  // namespace basis

@@ -10,7 +10,9 @@
 /// Discrete time (DESIGN.md section 2): w~[k] from the coefficients before their update, then
 /// c_i <- c_i - K_L dt z_i(t_k - lead dt) s[k]; the phase comes from the integer sample count
 /// (PhaseClock). A step touches only the shape functions in the kernel window: its cost depends
-/// on sp/h, not on N.
+/// on sp/h, not on N. With the Fourier basis (basis = kFourier, the paper's Section 4
+/// alternative: z_i the cos/sin of harmonics 1..H and a constant, N = 2H + 1, basis.hpp) every
+/// coefficient is learned every sample: the step costs O(N); the same law, table and options.
 ///
 /// Options (all off by default, so that the default is the paper's law): boundary layer
 /// sat(s/phi), phase lead, leakage, actuator limit (integral and learning frozen while
@@ -53,7 +55,24 @@ struct SmlcConfig {
   double u_limit_a = 0.0;       ///< actuator limit |u| <= u_limit_a, A (0 = none)
   bool allow_undersampled_basis = false;  ///< permit d = 2T/N < 2 dt (the paper's Sec. 4 case)
   std::int64_t max_table_entries = std::int64_t{1} << 22;  ///< z table size cap (setup memory)
+  /// The shape functions: hats (default, the paper's law) or the Fourier series (basis.hpp:
+  /// N = 2H + 1 coefficients, 1 then cos, sin of harmonics 1..H, every coefficient learned every
+  /// sample). Key `basis`, `H` the number of harmonics.
+  BasisKind basis = BasisKind::kHat;
 };
+
+/// The number of harmonics H of a Fourier-basis configuration (N = 2H + 1).
+constexpr int fourier_harmonics(const SmlcConfig& c) noexcept { return (c.N - 1) / 2; }
+
+/// Whether a period T keeps every harmonic of the basis representable at dt: for the hats the
+/// support d = 2T/N spans two samples (h >= dt), for the Fourier basis H/T is below the Nyquist
+/// frequency 1/(2 dt). The 1e-12 relative slack lets a T that is a whole number of samples pass.
+inline bool basis_fits(const SmlcConfig& c, double period_s, double sample_time_s) noexcept {
+  if (c.basis == BasisKind::kFourier) {
+    return 2.0 * fourier_harmonics(c) * sample_time_s < period_s * (1.0 - 1e-12);
+  }
+  return period_s / c.N >= sample_time_s * (1.0 - 1e-12);
+}
 
 /// Checks a configuration for the kernel. Real-time: no. Never throws.
 inline InitStatus check_config(const SmlcConfig& c, double sample_time_s) noexcept {
@@ -64,8 +83,12 @@ inline InitStatus check_config(const SmlcConfig& c, double sample_time_s) noexce
   }
   if (!(c.period_s > 0) || !std::isfinite(c.period_s)) return InitStatus::kBadPeriod;
   if (c.N < 2) return InitStatus::kBadBasis;
-  const double h = c.period_s / c.N;
-  if (!c.allow_undersampled_basis && h < sample_time_s * (1.0 - 1e-12)) {
+  if (c.basis != BasisKind::kHat && c.basis != BasisKind::kFourier) return InitStatus::kBadBasis;
+  // Fourier: N = 2H + 1 (odd, H >= 1); leakage is defined for the hats' positive regressor.
+  if (c.basis == BasisKind::kFourier && (c.N % 2 == 0 || c.leakage_per_s != 0)) {
+    return c.N % 2 == 0 ? InitStatus::kBadBasis : InitStatus::kBadOption;
+  }
+  if (!c.allow_undersampled_basis && !basis_fits(c, c.period_s, sample_time_s)) {
     return InitStatus::kBadBasis;
   }
   if (!std::isfinite(c.sp_s) || c.sp_s < 0 || c.sp_s > c.period_s) return InitStatus::kBadSpan;
@@ -107,10 +130,24 @@ class SlidingModeLearningController {
     n_ = config.N;
     const double h = config.period_s / config.N;
     sp_over_h_ = config.sp_s / h;
-    active_ = basis::max_active(sp_over_h_);
+    fourier_ = config.basis == BasisKind::kFourier;
+    active_ = fourier_ ? n_ : basis::max_active(sp_over_h_);
     norm_scale_ =
         config.kernel_normalization == KernelNormalization::kPeakOne ? 0.5 * config.sp_s : 1.0;
     coeff_.assign(static_cast<std::size_t>(n_) * Dof, Scalar(0));
+    fourier_gain_.clear();
+    z_now_.clear();
+    z_lag_.clear();
+    if (fourier_) {
+      // sp/T is kept by change_period (sp keeps its ratio to h = T/N): the gains stay.
+      fourier_gain_.resize(static_cast<std::size_t>(n_));
+      for (int i = 0; i < n_; ++i) {
+        fourier_gain_[i] =
+            norm_scale_ * basis::fourier_gain((i + 1) / 2, config.sp_s / config.period_s);
+      }
+      z_now_.assign(static_cast<std::size_t>(n_), Value(0));
+      z_lag_.assign(static_cast<std::size_t>(n_), Value(0));
+    }
     build_table();
     boundary_layer_ = config.boundary_layer > 0;
     has_limit_ = config.u_limit_a > 0;
@@ -127,7 +164,7 @@ class SlidingModeLearningController {
   /// lane l runs configs[l]'s gains (K, Lambda, Gamma, Q, KL, boundary layer phi, leakage,
   /// limit) on the shared basis, phase clock and z table of configs[0]. Returns kBadOption
   /// (nothing changed) when configs.size() != W, or when a lane differs from configs[0] in
-  /// N, period_s, sp_s, kernel_normalization, lead_samples, allow_undersampled_basis,
+  /// N, basis, period_s, sp_s, kernel_normalization, lead_samples, allow_undersampled_basis,
   /// max_table_entries, or in whether a boundary layer or a limit is set; otherwise as init().
   /// Lane l then gives the same bits as a scalar controller initialised with configs[l].
   /// Real-time: no.
@@ -139,7 +176,7 @@ class SlidingModeLearningController {
     for (const SmlcConfig& c : configs) {
       const InitStatus st = check_config(c, sample_time_s);
       if (st != InitStatus::kOk) return st;
-      if (c.N != c0.N || c.period_s != c0.period_s || c.sp_s != c0.sp_s ||
+      if (c.N != c0.N || c.basis != c0.basis || c.period_s != c0.period_s || c.sp_s != c0.sp_s ||
           c.kernel_normalization != c0.kernel_normalization || c.lead_samples != c0.lead_samples ||
           c.allow_undersampled_basis != c0.allow_undersampled_basis ||
           c.max_table_entries != c0.max_table_entries ||
@@ -196,7 +233,7 @@ class SlidingModeLearningController {
   /// Real-time: yes (O(1); from then on z is evaluated in closed form, without the table).
   bool change_period(double period_s) noexcept {
     if (!(period_s > 0) || !std::isfinite(period_s)) return false;
-    if (!cfg_.allow_undersampled_basis && period_s / n_ < dt_ * (1.0 - 1e-12)) return false;
+    if (!cfg_.allow_undersampled_basis && !basis_fits(cfg_, period_s, dt_)) return false;
     if (!clock_.change_period(dt_, period_s)) return false;
     cfg_.sp_s = sp_over_h_ * period_s / n_;
     cfg_.period_s = period_s;
@@ -209,7 +246,16 @@ class SlidingModeLearningController {
 
   /// z_i at phase fraction f in [0, 1): writes the active window (first index, values).
   /// Used by plots and analysis with the kernel's own arithmetic. Real-time: yes.
+  /// Fourier basis: every index 0 .. N-1, in order.
   int regressor(double fraction, std::span<int> index, std::span<double> z) const noexcept {
+    if (fourier_) {
+      const int count = std::min<int>(n_, static_cast<int>(std::min(index.size(), z.size())));
+      for (int a = 0; a < count; ++a) {
+        index[a] = a;
+        z[a] = basis::fourier_z(fraction, a, fourier_gain_[a]);
+      }
+      return count;
+    }
     const double x = fraction * static_cast<double>(n_);
     const long j0 = basis::first_active(x, sp_over_h_);
     const int count = std::min<int>(active_, static_cast<int>(std::min(index.size(), z.size())));
@@ -239,6 +285,7 @@ class SlidingModeLearningController {
   [[nodiscard]] double normalization_scale() const noexcept { return norm_scale_; }
   /// sp/h, the kernel span in knot spacings.
   [[nodiscard]] double span_over_spacing() const noexcept { return sp_over_h_; }
+  [[nodiscard]] BasisKind basis_kind() const noexcept { return cfg_.basis; }
   [[nodiscard]] const SmlcConfig& config() const noexcept { return cfg_; }
   [[nodiscard]] double sample_time_s() const noexcept { return dt_; }
   [[nodiscard]] int active_count() const noexcept { return active_; }
@@ -395,6 +442,11 @@ class SlidingModeLearningController {
         return {row_first_[row], &table_[row * static_cast<std::size_t>(active_)], 0.0, 0};
       }
       const double f = lagged ? clock_.fraction_before(lead_) : clock_.fraction();
+      if (fourier_) {  // global support: all N values, into the buffer of this window
+        Value* z = lagged ? z_lag_.data() : z_now_.data();
+        for (int a = 0; a < n_; ++a) z[a] = Value(basis::fourier_z(f, a, fourier_gain_[a]));
+        return {0, z, 0.0, 0};
+      }
       const double x = f * static_cast<double>(n_);
       const long j0 = basis::first_active(x, sp_over_h_);
       return {wrap(j0), nullptr, x, j0};
@@ -487,6 +539,15 @@ class SlidingModeLearningController {
     probe.reset();
     for (std::uint64_t r = 0; r < p; ++r) {
       // The same arithmetic as the closed-form path, so both give the same bits.
+      if (fourier_) {
+        row_first_[probe.residue()] = 0;
+        for (int a = 0; a < active_; ++a) {
+          table_[probe.residue() * static_cast<std::size_t>(active_) + a] =
+              Value(basis::fourier_z(probe.fraction(), a, fourier_gain_[a]));
+        }
+        probe.advance();
+        continue;
+      }
       const double x = probe.fraction() * static_cast<double>(n_);
       const long j0 = basis::first_active(x, sp_over_h_);
       row_first_[probe.residue()] = wrap(j0);
@@ -506,9 +567,13 @@ class SlidingModeLearningController {
   double sp_over_h_ = 0.0;
   int active_ = 2;
   double norm_scale_ = 1.0;
-  std::vector<Scalar> coeff_;   // c_i, N x Dof, A
-  std::vector<Value> table_;    // z per sample phase (rational clock), P x active
-  std::vector<int> row_first_;  // first active index per sample phase
+  std::vector<Scalar> coeff_;         // c_i, N x Dof, A
+  std::vector<Value> table_;          // z per sample phase (rational clock), P x active
+  std::vector<int> row_first_;        // first active index per sample phase
+  bool fourier_ = false;              // BasisKind::kFourier: N = 2H + 1 global regressors
+  std::vector<double> fourier_gain_;  // G_h x norm_scale per coefficient (Fourier)
+  mutable std::vector<Value> z_now_;  // closed-form Fourier regressor of the current sample
+  mutable std::vector<Value> z_lag_;  // ... and of the sample lead_ earlier
   bool use_table_ = false;
   Scalar k_{}, q_{}, kl_dt_{}, inv_phi_{}, leak_dt_{}, limit_{};
   bool boundary_layer_ = false;
