@@ -182,6 +182,24 @@ TEST(RealTime, SmlcAllOptionsAndPeriodChangeNoAllocation) {
   run_smlc(c, true);
 }
 
+// The Fourier basis (basis = fourier, N = 2H + 1 global regressors): table, closed form (an
+// irrational period; the table disabled), phase lead and a period change (closed form after it).
+smlc::SmlcConfig fourier(int harmonics, double period_s, double sp_over_h) {
+  smlc::SmlcConfig c = config(2 * harmonics + 1, period_s, sp_over_h);
+  c.basis = smlc::BasisKind::kFourier;
+  return c;
+}
+TEST(RealTime, SmlcFourierTableNoAllocation) { run_smlc(fourier(5, 1.0 / 60.0, 1.5), false); }
+TEST(RealTime, SmlcFourierClosedFormLeadAndPeriodChangeNoAllocation) {
+  run_smlc(fourier(20, 1.0 / 61.37, 0.0), false);
+  smlc::SmlcConfig c = fourier(3, 1.0 / 60.0, 0.0);
+  c.max_table_entries = 0;
+  c.lead_samples = 9;
+  c.boundary_layer = 300.0;
+  c.u_limit_a = 0.004;
+  run_smlc(c, true);
+}
+
 // The repetitive controller (kernel/repetitive.hpp): alone with a Q-filter and a lead, and
 // plugged into a PD chain; non-finite inputs included.
 static_assert(noexcept(std::declval<smlc::RepetitiveController<double>&>().step(0.0)));
