@@ -17,10 +17,12 @@ phase() {  # phase NAME: the time since the previous phase
 
 # ccache (installed by setup.sh), its cache inside this build tree: a fresh clone compiles
 # everything once; the Python package's fresh-venv install test (label slow, below) rebuilds the
-# library through setup.py with the same flags and takes the cached objects.
+# library through setup.py with the same command lines in another folder and takes the cached
+# objects. No CCACHE_BASEDIR: it rewrites the absolute paths relative to each build folder, so
+# the two builds' hashes would differ (seen: 0 hits, the test took 377 s).
 launcher=()
 if command -v ccache >/dev/null; then
-  export CCACHE_DIR="$PWD/build/ccache" CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
+  export CCACHE_DIR="$PWD/build/ccache" CCACHE_NOHASHDIR=1
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 fi
 
