@@ -241,40 +241,42 @@ void record_lane(const BatchSpec& spec, int l, std::int64_t k0, std::int64_t don
 }
 
 // The accounting of a block in which every real lane is running and stays within the bound
-// (the common case): all lanes at once, per lane the same operations in the same order as
-// sim::simulate (sum of u^2 tick by tick, peak |u|, status counts). Returns false (nothing
-// done) when a lane stopped before or stops in this block: the per-lane path handles that.
-// Compiled per instruction set like the loop (64-bit lane masks are slow on baseline x86-64).
-__attribute__((target_clones("avx512f", "avx2", "default"))) bool account_block(
-    const BatchSpec& spec, const std::array<std::size_t, W>& idx, int real, std::int64_t k0,
-    std::int64_t n, const std::vector<L>& be, const std::vector<L>& bu,
-    const std::vector<LStatus>& bst, const L& bound, std::array<LaneAccount, W>& acc,
-    std::vector<RunResult>& results) {
+// (the common case): per lane the same operations in the same order as sim::simulate (sum of
+// u^2 tick by tick, peak |u|, status counts). Returns false (nothing done) when a lane stopped
+// before or stops in this block: the per-lane path handles that. Scalar code on the lanes'
+// values: this bookkeeping written on 8-lane vectors in a target_clones function failed under
+// ASan+UBSan at -O1 (stack-buffer-underflow on a misaligned 64-byte spill of lanes::abs).
+bool account_block(const BatchSpec& spec, const std::array<std::size_t, W>& idx, int real,
+                   std::int64_t k0, std::int64_t n, const std::vector<L>& be,
+                   const std::vector<L>& bu, const std::vector<LStatus>& bst, const L& bound,
+                   std::array<LaneAccount, W>& acc, std::vector<RunResult>& results) {
   constexpr double kMax = std::numeric_limits<double>::max();
-  LMask real_lanes(false);
   for (int l = 0; l < real; ++l) {
     if (!acc[static_cast<std::size_t>(l)].running) return false;
-    real_lanes.set(l, true);
   }
-  LMask bad(false);
+  const auto magnitude = [](double x) { return x < 0 ? -x : x; };  // lanes::abs per lane
   for (std::int64_t i = 0; i < n; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    // sim::ClosedLoop::check: |e| <= bound and |u| <= max (false for NaN)
-    bad = bad | !((lanes::abs(be[k]) <= bound) & (lanes::abs(bu[k]) <= L(kMax)));
+    for (int l = 0; l < real; ++l) {
+      // sim::ClosedLoop::check: |e| <= bound and |u| <= max (false for NaN)
+      if (!(magnitude(be[k][l]) <= bound[l] && magnitude(bu[k][l]) <= kMax)) return false;
+    }
   }
-  if (lanes::any(bad & real_lanes)) return false;
-  L sum2, peak;
-  for (int l = 0; l < W; ++l) {
-    sum2.set(l, acc[static_cast<std::size_t>(l)].sum_u2);
-    peak.set(l, acc[static_cast<std::size_t>(l)].u_peak);
+  std::array<double, W> sum2{}, peak{};
+  for (int l = 0; l < real; ++l) {
+    sum2[static_cast<std::size_t>(l)] = acc[static_cast<std::size_t>(l)].sum_u2;
+    peak[static_cast<std::size_t>(l)] = acc[static_cast<std::size_t>(l)].u_peak;
   }
   std::array<std::int64_t, W> nonfinite{}, saturated{};
   for (std::int64_t i = 0; i < n; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    const L u = bu[k];
-    sum2 = sum2 + u * u;
-    const L au = lanes::abs(u);
-    peak = lanes::select(peak < au, au, peak);  // std::max(peak, |u|)
+    for (int l = 0; l < real; ++l) {
+      const auto j = static_cast<std::size_t>(l);
+      const double u = bu[k][l];
+      sum2[j] = sum2[j] + u * u;
+      const double au = magnitude(u);
+      peak[j] = peak[j] < au ? au : peak[j];  // std::max(peak, |u|)
+    }
     // The W statuses as one word: all kOk (0) in the common case.
     std::uint64_t word = 0;
     static_assert(sizeof(LStatus) == sizeof(word) && StepStatus::kOk == StepStatus{0});
@@ -288,8 +290,8 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) bool account_block(
   for (int l = 0; l < real; ++l) {
     LaneAccount& ac = acc[static_cast<std::size_t>(l)];
     RunResult& res = results[idx[static_cast<std::size_t>(l)]];
-    ac.sum_u2 = sum2[l];
-    ac.u_peak = peak[l];
+    ac.sum_u2 = sum2[static_cast<std::size_t>(l)];
+    ac.u_peak = peak[static_cast<std::size_t>(l)];
     res.nonfinite_measurements += nonfinite[l];
     res.saturated_ticks += saturated[l];
     record_lane(spec, l, k0, n, be, bu, ac, res);
