@@ -144,9 +144,7 @@ void add_sweep_command(CLI::App& app) {
       std::int64_t total = 1;
       for (const auto& a : axes) total *= a.count;
       r.total = total;
-      r.header = {"index", "seed"};
-      for (const auto& a : axes) r.header.push_back(a.key);
-      for (const auto& c : scenario::metric_columns(s, false)) r.header.push_back(c);
+      r.header = scenario::sweep_header(axes, scenario::metric_columns(s, false));
       const std::int64_t first = total * rank / ranks, last = total * (rank + 1) / ranks;
       for (char& c : failure) {
         if (c == '\n' || c == '\t') c = ' ';

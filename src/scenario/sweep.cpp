@@ -191,6 +191,8 @@ std::vector<std::string> metric_columns(const Scenario& s, bool numeric_only) {
 
 namespace {
 
+bool is_seed_axis(const SweepAxis& a) { return a.key == "seed"; }
+
 std::string value_literal(const SweepAxis& a, double v) {
   if (find_key(a.key)->type == KeyType::kInt) return std::to_string(std::llround(v));
   std::string s = io::shortest(v);
@@ -199,6 +201,16 @@ std::string value_literal(const SweepAxis& a, double v) {
 }
 
 }  // namespace
+
+std::vector<std::string> sweep_header(const std::vector<SweepAxis>& axes,
+                                      const std::vector<std::string>& metrics) {
+  std::vector<std::string> h = {"index", "seed"};
+  for (const auto& a : axes) {
+    if (!is_seed_axis(a)) h.push_back(a.key);
+  }
+  h.insert(h.end(), metrics.begin(), metrics.end());
+  return h;
+}
 
 SweepResult run_sweep(const std::string& file, const std::vector<std::string>& sets,
                       const std::vector<SweepAxis>& axes, int jobs, const std::atomic<bool>* stop,
@@ -238,18 +250,8 @@ SweepResult run_sweep(const std::string& file, const std::vector<std::string>& s
       text ? std::move(text) : std::make_shared<const std::string>(io::read_text_file(file));
   const LoadResult first = load_scenario(file, base);
   if (!first.ok()) throw std::invalid_argument(first.problems_text());
-  const std::vector<std::string> names = [&] {
-    std::vector<std::string> n;
-    for (const auto& c : first.scenario->controllers) n.push_back(c.name);
-    return n;
-  }();
-  r.header = {"index", "seed"};
-  for (const auto& a : axes) r.header.push_back(a.key);
-  for (const auto& n : names) {
-    for (const auto& m : kMetricColumns) r.header.push_back(n + "." + m);
-  }
-  const bool seed_axis =
-      std::any_of(axes.begin(), axes.end(), [](const SweepAxis& a) { return a.key == "seed"; });
+  r.header = sweep_header(axes, metric_columns(*first.scenario, false));
+  const bool seed_axis = std::any_of(axes.begin(), axes.end(), is_seed_axis);
   std::vector<Scenario> points;
   for (std::size_t i = 0; i < grid.size(); ++i) {
     LoadOptions o = base;
@@ -290,7 +292,9 @@ SweepResult run_sweep(const std::string& file, const std::vector<std::string>& s
     const Scenario& s = points[i];
     SweepRow row;
     row.index = static_cast<std::int64_t>(i);
-    row.values = grid[i];
+    for (std::size_t j = 0; j < axes.size(); ++j) {
+      if (!is_seed_axis(axes[j])) row.values.push_back(grid[i][j]);  // the seed column has it
+    }
     row.seed = s.seed;
     for (const ControllerOutcome& c : *many.outcomes[b]) {
       const auto& m = c.metrics;

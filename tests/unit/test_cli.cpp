@@ -124,6 +124,10 @@ TEST_F(Cli, BytesDoNotDependOnJobsOrBatchingAndTheEngineIsStated) {
   const std::string t = smlc::io::read_text_file(dir_ / "j1/sweep.csv");
   EXPECT_EQ(t, smlc::io::read_text_file(dir_ / "j2/sweep.csv"));
   EXPECT_EQ(t, smlc::io::read_text_file(dir_ / "s/sweep.csv"));
+  // The seed axis is the table's seed column (one column, not the seed and then the axis).
+  const std::string header = t.substr(0, t.find('\n'));
+  EXPECT_EQ(header.find(",seed,"), header.rfind(",seed,")) << header;
+  EXPECT_EQ(t.find("\n0,1,"), header.size()) << t;
   // 9 PD baselines, then 9 SMLC runs: 2 lane groups each.
   EXPECT_NE(two.out.find("9 runs on the batched engine (4 lane groups of 8"), std::string::npos)
       << two.out;

@@ -56,7 +56,11 @@ TEST(SweepBatched, SeedSweepIsTheSingleSimulatorsTableBitForBit) {
   EXPECT_EQ(single.single, 10);
   const std::string csv = smlc::scenario::sweep_csv(batched);
   EXPECT_EQ(csv, smlc::scenario::sweep_csv(single));
-  // A seed axis gives run i the seed value itself (smlc run --set seed=v reruns it).
+  // A seed axis gives run i the seed value itself (smlc run --set seed=v reruns it), in the
+  // table's one seed column (the axis is that column, not a second one).
+  const std::string header = csv.substr(0, csv.find('\n'));
+  EXPECT_EQ(header.find(",seed,"), header.rfind(",seed,")) << header;
+  EXPECT_EQ(header.rfind("index,seed,pd.", 0), 0u) << header;
   const std::vector<std::string> seeds = column(csv, "seed");
   ASSERT_EQ(seeds.size(), 10u);
   EXPECT_EQ(seeds.front(), "1");

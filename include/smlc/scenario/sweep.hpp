@@ -39,16 +39,21 @@ void check_axes(const std::vector<SweepAxis>& axes, const std::vector<std::strin
 /// with numeric_only, without the status column (what `--metric` can plot).
 [[nodiscard]] std::vector<std::string> metric_columns(const Scenario& s, bool numeric_only);
 
+/// The table's header: index, seed, the axes' keys (a seed axis is the seed column itself, not a
+/// second one), then `metrics` (metric_columns(s, false)).
+[[nodiscard]] std::vector<std::string> sweep_header(const std::vector<SweepAxis>& axes,
+                                                    const std::vector<std::string>& metrics);
+
 struct SweepRow {
   std::int64_t index = 0;
-  std::vector<double> values;  ///< one per axis
+  std::vector<double> values;  ///< one per axis but a seed axis (its value is `seed`)
   std::uint64_t seed = 0;
   std::vector<std::string> cells;  ///< headline metrics, CSV-ready ("" for null)
   std::string error;               ///< a run that could not be set up (invalid point)
 };
 
 struct SweepResult {
-  std::vector<std::string> header;   ///< index, seed, the axes' keys, then the metric columns
+  std::vector<std::string> header;   ///< sweep_header()
   std::vector<SweepRow> rows;        ///< completed rows, in index order
   std::int64_t total = 0;            ///< points of the whole grid
   std::int64_t first = 0, last = 0;  ///< the block this rank ran: points first .. last - 1
