@@ -39,7 +39,8 @@ nlohmann::json parse_override_value(const std::string& text);
 /// The resolved configuration as nested ordered JSON (to_json's tree).
 nlohmann::ordered_json resolved_tree(const Scenario& s);
 
-/// What a loader file outside load.cpp reads keys through (load.cpp's Loader behind it): typed
+/// What load_sensor_side.cpp's runout/flutter/metrics read keys through (the Loader of
+/// loader.hpp behind it, adapted by key_access): typed
 /// values with defaults for absent or bad keys, and error reporting with the key's position.
 struct KeyAccess {
   std::function<bool(const std::string&)> given;   ///< written (file or --set)
@@ -59,7 +60,7 @@ struct KeyAccess {
 /// s.metrics, reading table files, and reports every problem through k.error. Needs
 /// s.sample_rate_hz, s.seed and s.disturbance.f0_hz resolved.
 void build_sensor_side(const KeyAccess& k, Scenario& s);
-/// What a part's loader file needs of the loader (load.cpp adapts its Loader to it): values of
+/// What load_lti.cpp needs of the loader (loader.hpp's Access adapts the Loader to it): values of
 /// keys that were given with the right type, and problems placed at their key's position.
 class LoaderAccess {
  public:

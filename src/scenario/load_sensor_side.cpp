@@ -1,11 +1,12 @@
-// Scenario keys runout.*, flutter.*, metrics.*: the sensor-side runout (harmonics of the
+// Scenario keys sensor.* (noise, quantisation, delay), runout.*, flutter.*, metrics.*: the
+// sensor itself, the sensor-side runout (harmonics of the
 // rotation, a table of one value per sector from the file or a file), shaped noise, and the
 // repeatable / non-repeatable metrics' discard and units. Called by load.cpp's build().
 #include <cmath>
 #include <cstdio>
 #include <numbers>
 
-#include "detail.hpp"
+#include "loader.hpp"
 #include "smlc/disturbance/random.hpp"
 #include "smlc/io/table_file.hpp"
 
@@ -184,6 +185,12 @@ void build_sensor_side(const KeyAccess& k, Scenario& s) {
   build_runout(k, s);
   build_flutter(k, s);
   build_metrics(k, s);
+}
+
+void read_sensor(Loader& L, Scenario& s) {
+  s.sensor.noise_std_um = L.num("sensor.noise_std_um", 0.0);
+  s.sensor.quantization_um = L.num("sensor.quantization_um", 0.0);
+  s.sensor.delay_samples = static_cast<int>(L.integer("sensor.delay_samples", 0));
 }
 
 }  // namespace smlc::scenario::detail
