@@ -1,6 +1,7 @@
 // The smlc Python module (issue 16): shared declarations of the binding files.
 // Each file binds one layer: lti.cpp the linear-systems toolkit, kernels.cpp the real-time
-// blocks, scenario.cpp the scenario runner (run, analyze, sweep, reproduce).
+// blocks (blocks.cpp: the LTI controller, RC, AFC), benchmark.cpp the IEEJ benchmark, scenario.cpp
+// the scenario runner (run, analyze, sweep, reproduce).
 #pragma once
 #include <pybind11/pybind11.h>
 
@@ -39,6 +40,8 @@ void warn_problems(const std::vector<Problem>& problems);
 
 void bind_lti(py::module_& m);
 void bind_kernels(py::module_& m);
+void bind_blocks(py::module_& m);
+void bind_benchmark(py::module_& m);
 void bind_scenario(py::module_& m);
 void bind_reproduce(py::module_& m);
 

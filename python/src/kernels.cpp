@@ -1,28 +1,14 @@
 // The real-time blocks as Python classes: each with step(e) -> (u, status), step_many(e) (the
 // loop in C++ over a float64 array, read in place and written into a new or given array, the
 // GIL released), reset(), save_state() -> dict and load_state(dict).
-//
-// Adding a block: a wrapper struct (below: Smlc, Pid) with
-//   static constexpr const char* kKind;        // the "kind" of its saved state
-//   Wrapper(const py::dict& config, double dt) // validates, raises ConfigError with every problem
-//   StepResult<double> step(double e) noexcept;  void reset() noexcept;
-//   py::dict save_state() const;  void load_state(const py::dict&);
-// and one bind_block<Wrapper>(m, "Name", doc) call in bind_kernels(). The config dict reader
-// (ConfigReader) reports unknown keys and wrong types with the key, the value and the rule.
-#include <pybind11/numpy.h>
-#include <pybind11/stl.h>
-
+// This file: the SMLC and the PID; blocks.cpp: the LTI controller, RC and AFC; the shared
+// reader and methods (and how to add a block): block_binding.hpp.
+#include <algorithm>
 #include <cmath>
-#include <cstdint>
-#include <limits>
-#include <map>
-#include <optional>
-#include <set>
 #include <string>
 #include <vector>
 
-#include "bindings.hpp"
-#include "smlc/control/validate.hpp"
+#include "block_binding.hpp"
 #include "smlc/io/learned_state.hpp"
 #include "smlc/kernel/pid.hpp"
 #include "smlc/kernel/smlc.hpp"
@@ -30,122 +16,6 @@
 namespace smlc::python {
 
 namespace {
-
-using namespace pybind11::literals;
-
-/// Reads a block's configuration from a dict (and keyword arguments): every unknown key and
-/// every value of the wrong type becomes a problem; the block's own validation adds the rest.
-class ConfigReader {
- public:
-  ConfigReader(const py::dict& config, std::set<std::string> known) : known_(std::move(known)) {
-    for (auto item : config) {
-      const std::string key = py::str(item.first);
-      if (!known_.count(key)) {
-        problems_.push_back({key, repr(item.second), "unknown key (known: " + known_list() + ")",
-                             Problem::Severity::kError});
-        continue;
-      }
-      values_[key] = py::reinterpret_borrow<py::object>(item.second);
-    }
-  }
-  [[nodiscard]] bool has(const std::string& key) const { return values_.count(key) > 0; }
-
-  void number(const std::string& key, double& out) {
-    const auto it = values_.find(key);
-    if (it == values_.end()) return;
-    const py::object& v = it->second;
-    if (py::isinstance<py::bool_>(v) ||
-        !(py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v) ||
-          py::hasattr(v, "__float__"))) {
-      problems_.push_back({key, repr(v), "must be a number", Problem::Severity::kError});
-      return;
-    }
-    out = v.cast<double>();
-  }
-  template <typename Int>
-  void integer(const std::string& key, Int& out) {
-    const auto it = values_.find(key);
-    if (it == values_.end()) return;
-    const py::object& v = it->second;
-    if (py::isinstance<py::bool_>(v) || !py::hasattr(v, "__index__")) {
-      problems_.push_back({key, repr(v), "must be an integer", Problem::Severity::kError});
-      return;
-    }
-    const auto x = v.cast<long long>();
-    if (x < static_cast<long long>(std::numeric_limits<Int>::min()) ||
-        x > static_cast<long long>(std::numeric_limits<Int>::max())) {
-      problems_.push_back({key, repr(v), "is out of range", Problem::Severity::kError});
-      return;
-    }
-    out = static_cast<Int>(x);
-  }
-  void boolean(const std::string& key, bool& out) {
-    const auto it = values_.find(key);
-    if (it == values_.end()) return;
-    if (!py::isinstance<py::bool_>(it->second)) {
-      problems_.push_back(
-          {key, repr(it->second), "must be true or false", Problem::Severity::kError});
-      return;
-    }
-    out = it->second.cast<bool>();
-  }
-  std::optional<std::string> text(const std::string& key) {
-    const auto it = values_.find(key);
-    if (it == values_.end()) return std::nullopt;
-    if (!py::isinstance<py::str>(it->second)) {
-      problems_.push_back({key, repr(it->second), "must be a string", Problem::Severity::kError});
-      return std::nullopt;
-    }
-    return it->second.cast<std::string>();
-  }
-  void add(Problem p) { problems_.push_back(std::move(p)); }
-  /// Raises ConfigError with every error (the reader's and `more`); warns the warnings.
-  void finish(const std::vector<Problem>& more, const std::string& what) {
-    std::vector<Problem> all = problems_;
-    all.insert(all.end(), more.begin(), more.end());
-    if (has_errors(all)) {
-      std::vector<ProblemRecord> records;
-      for (const Problem& p : errors_of(all)) records.push_back(record_of(p));
-      throw ConfigErrorEx(what + " (" + std::to_string(records.size()) +
-                              (records.size() == 1 ? " problem" : " problems") + "):\n" +
-                              join_problems(errors_of(all)),
-                          records);
-    }
-    warn_problems(all);
-  }
-
- private:
-  static std::string repr(const py::handle& v) { return py::repr(v); }
-  [[nodiscard]] std::string known_list() const {
-    std::string s;
-    for (const auto& k : known_) s += (s.empty() ? "" : ", ") + k;
-    return s;
-  }
-  std::set<std::string> known_;
-  std::map<std::string, py::object> values_;
-  std::vector<Problem> problems_;
-};
-
-py::dict merged(const py::object& config, const py::kwargs& kwargs) {
-  py::dict d;
-  if (!config.is_none()) {
-    if (!py::isinstance<py::dict>(config)) {
-      throw py::type_error("config must be a dict of the block's keys (or None with keywords)");
-    }
-    for (auto item : config.cast<py::dict>()) d[item.first] = item.second;
-  }
-  for (auto item : kwargs) d[item.first] = item.second;
-  return d;
-}
-
-double get_float(const py::dict& d, const char* key) { return d[key].cast<double>(); }
-
-void check_kind(const py::dict& state, const char* kind) {
-  if (!state.contains("kind") || state["kind"].cast<std::string>() != kind) {
-    throw py::value_error(std::string("load_state: not a saved state of a ") + kind +
-                          " block (its 'kind' differs)");
-  }
-}
 
 // --- the SMLC (include/smlc/kernel/smlc.hpp)
 struct Smlc {
@@ -158,14 +28,38 @@ struct Smlc {
     ConfigReader r(config,
                    {"K", "Lambda", "Gamma", "Q", "KL", "N", "period_s", "sp_s", "sp_over_h",
                     "kernel_normalization", "lead_samples", "boundary_layer", "leakage_per_s",
-                    "u_limit_a", "allow_undersampled_basis", "max_table_entries"});
+                    "u_limit_a", "allow_undersampled_basis", "max_table_entries", "basis", "H"});
     SmlcConfig c;
+    // basis = "hat" (N hats, the paper's law) or "fourier" (H harmonics, N = 2H + 1), as the
+    // scenario key of the same name (docs/scenario.md).
+    if (const auto basis = r.text("basis")) {
+      if (*basis == "fourier") {
+        c.basis = BasisKind::kFourier;
+      } else if (*basis != "hat") {
+        r.add(
+            {"basis", "'" + *basis + "'", "must be 'hat' or 'fourier'", Problem::Severity::kError});
+      }
+    }
+    if (c.basis == BasisKind::kFourier) {
+      if (r.has("N")) {
+        r.add({"N", "given",
+               "is the hat basis' size; with basis = 'fourier' give H, the harmonics (N = 2H + 1)",
+               Problem::Severity::kError});
+      }
+      int h = 0;  // absent: H = 0, which find_problems reports under H
+      r.integer("H", h);
+      // Clamped so that 2H + 1 fits an int; find_problems reports H out of its bounds.
+      c.N = 2 * std::clamp(h, 0, kMaxFourierHarmonics + 1) + 1;
+    } else if (r.has("H")) {
+      r.add({"H", "given", "is the Fourier basis' size: give it with basis = 'fourier'",
+             Problem::Severity::kError});
+    }
     r.number("K", c.K);
     r.number("Lambda", c.Lambda);
     r.number("Gamma", c.Gamma);
     r.number("Q", c.Q);
     r.number("KL", c.KL);
-    r.integer("N", c.N);
+    if (c.basis == BasisKind::kHat) r.integer("N", c.N);
     r.number("period_s", c.period_s);
     r.number("sp_s", c.sp_s);
     r.integer("lead_samples", c.lead_samples);
@@ -274,74 +168,6 @@ struct Pid {
   }
 };
 
-using InArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
-
-/// The methods every block has (the header comment's contract).
-template <typename Block>
-void def_block_methods(py::class_<Block>& c) {
-  c.def(
-      "step",
-      [](Block& b, double e) {
-        const StepResult<double> r = b.step(e);
-        return py::make_tuple(r.u, static_cast<int>(r.status));
-      },
-      "e"_a,
-      "One sample: e (um) -> (u in A, status: 0 ok, 1 non-finite input, 2 saturated). "
-      "Real-time kernel call; in Python about a microsecond per call: use step_many for arrays.");
-  c.def(
-      "step_many",
-      [](Block& b, const InArray& e, const py::object& u_out, const py::object& status_out) {
-        if (e.ndim() != 1) throw py::value_error("step_many: e must be a 1-D array of samples");
-        const py::ssize_t n = e.shape(0);
-        // A given output array is written in place: it must be exactly what it will hold.
-        auto output = [n](const py::object& given, auto type_tag, const char* name) {
-          using T = decltype(type_tag);
-          if (given.is_none()) return py::array(py::array_t<T>(n));
-          if (!py::isinstance<py::array_t<T>>(given)) {  // dtype T exactly (no conversion)
-            throw py::value_error(std::string("step_many: ") + name + " must be a numpy array " +
-                                  "of dtype " + std::string(py::str(py::dtype::of<T>())));
-          }
-          py::array a = py::reinterpret_borrow<py::array>(given);
-          if (a.ndim() != 1 || a.shape(0) != n || !(a.flags() & py::array::c_style) ||
-              !a.writeable()) {
-            throw py::value_error(std::string("step_many: ") + name +
-                                  " must be a writeable contiguous 1-D array of len(e)");
-          }
-          return a;
-        };
-        py::array u = output(u_out, double{}, "u_out");
-        py::array st = output(status_out, std::uint8_t{}, "status_out");
-        const double* in = e.data();
-        auto* uo = static_cast<double*>(u.mutable_data());
-        auto* so = static_cast<std::uint8_t*>(st.mutable_data());
-        {
-          py::gil_scoped_release unlocked;
-          for (py::ssize_t k = 0; k < n; ++k) {
-            const StepResult<double> r = b.step(in[k]);
-            uo[k] = r.u;
-            so[k] = static_cast<std::uint8_t>(r.status);
-          }
-        }
-        return py::make_tuple(u, st);
-      },
-      "e"_a, "u_out"_a = py::none(), "status_out"_a = py::none(),
-      "step() over a 1-D array in one C++ loop: returns (u, status) arrays (float64, uint8). "
-      "A contiguous float64 e is read in place; u_out / status_out, when given, are written in "
-      "place (no allocation).");
-  c.def("reset", &Block::reset, "Back to the initial state (learned state, memories, phase)");
-  c.def("save_state", &Block::save_state,
-        "The block's state as a dict of plain values (picklable, JSON-able)");
-  c.def("load_state", &Block::load_state, "state"_a,
-        "Restores a save_state() dict; raises ValueError for another block's state");
-}
-
-template <typename Block>
-py::class_<Block> bind_block(py::module_& m, const char* name, const char* doc) {
-  py::class_<Block> c(m, name, doc);
-  def_block_methods(c);
-  return c;
-}
-
 }  // namespace
 
 void bind_kernels(py::module_& m) {
@@ -351,7 +177,8 @@ void bind_kernels(py::module_& m) {
       "u = w~ - K s - Q sgn(s), s = de/dt + Lambda e + Gamma int e, w~ = sum c_i z_i. "
       "SMLC(config, dt, plant='') with config a dict of the keys K, Lambda, Gamma, Q, KL, N, "
       "period_s, sp_s (or sp_over_h), kernel_normalization, lead_samples, boundary_layer, "
-      "leakage_per_s, u_limit_a, allow_undersampled_basis, max_table_entries (or keywords). "
+      "leakage_per_s, u_limit_a, allow_undersampled_basis, max_table_entries, basis ('hat' or "
+      "'fourier') and H (the harmonics of the Fourier basis, N = 2H + 1), or keywords. "
       "Raises smlc.ConfigError with every problem.");
   smlc_class
       .def(py::init([](const py::object& config, double dt, const std::string& plant,

@@ -13,6 +13,7 @@
 
 #include "bindings.hpp"
 #include "smlc/io/results.hpp"
+#include "smlc/lti/design.hpp"
 
 namespace smlc::python {
 
@@ -183,6 +184,21 @@ void bind_lti(py::module_& m) {
     return time_response_tuple(impulse_response(s, samples, input));
   });
   m.def("_dcgain", [](const StateSpace& s) { return Matrix(dcgain(s)); });
+
+  // The designers of feedback blocks (lti/design.hpp): continuous prototypes, frequencies in
+  // Hz; discretise with c2d (zoh, tustin with prewarp, matched). ValueError names a bad argument.
+  m.def("design_pid", &design::pid, "kp"_a, "ki"_a = 0.0, "kd"_a = 0.0, "tf_s"_a = 0.0,
+        "PID with a filtered derivative: C(s) = kp + ki/s + kd s/(tf_s s + 1) (continuous "
+        "TransferFunction; ki = 0 gives the PD)");
+  m.def("design_notch", &design::notch, "frequency_hz"_a, "zeta_num"_a, "zeta_den"_a,
+        "Second-order notch (s^2 + 2 zeta_num w s + w^2)/(s^2 + 2 zeta_den w s + w^2), "
+        "w = 2 pi frequency_hz: |N| = zeta_num/zeta_den at w, 1 far from it");
+  m.def("design_peak", &design::peak, "frequency_hz"_a, "zeta"_a, "gain"_a,
+        "Peak filter: the notch with zeta_num = gain zeta, zeta_den = zeta (gain at w)");
+  m.def("design_lead_lag", &design::lead_lag, "zero_hz"_a, "pole_hz"_a, "gain"_a = 1.0,
+        "Lead-lag gain (s/wz + 1)/(s/wp + 1) (lead when zero_hz < pole_hz)");
+  m.def("design_lowpass", &design::lowpass, "cutoff_hz"_a, "order"_a = 1, "zeta"_a = M_SQRT1_2,
+        "Low-pass w/(s + w) (order 1) or w^2/(s^2 + 2 zeta w s + w^2) (order 2)");
 }
 
 }  // namespace smlc::python

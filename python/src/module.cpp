@@ -49,6 +49,8 @@ PYBIND11_MODULE(_smlc, m) {
   });
   smlc::python::bind_lti(m);
   smlc::python::bind_kernels(m);
+  smlc::python::bind_blocks(m);
+  smlc::python::bind_benchmark(m);
   smlc::python::bind_scenario(m);
   smlc::python::bind_reproduce(m);
 }

@@ -268,8 +268,7 @@ std::string format_table(const BenchmarkResult& r) {
   return s.str();
 }
 
-void write_outputs(const BenchmarkResult& r, const std::filesystem::path& dir, bool plots) {
-  io::ensure_directory(dir);
+std::string summary_json(const BenchmarkResult& r) {
   ojson j;
   j["schema_version"] = 1;
   j["benchmark"] = "ieej_v1";
@@ -303,7 +302,12 @@ void write_outputs(const BenchmarkResult& r, const std::filesystem::path& dir, b
       s["worst"][f.key] = num(st.worst);
     }
   }
-  io::write_file_atomic(dir / "summary.json", j.dump(2) + "\n");
+  return j.dump(2) + "\n";
+}
+
+void write_outputs(const BenchmarkResult& r, const std::filesystem::path& dir, bool plots) {
+  io::ensure_directory(dir);
+  io::write_file_atomic(dir / "summary.json", summary_json(r));
 
   // The RRO table used, one value per sector in tracks: --rro-table and a scenario's
   // runout.table_file (with table_scale = 0.254 um per track) read it back to the same values.

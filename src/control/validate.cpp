@@ -1,5 +1,6 @@
 #include "smlc/control/validate.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -7,6 +8,7 @@
 #include <vector>
 
 #include "smlc/control/problem.hpp"
+#include "smlc/control/validate_peers.hpp"
 
 namespace smlc {
 
@@ -268,6 +270,92 @@ std::vector<Problem> find_problems(const PidConfig& c, double sample_time_s,
   col.non_negative("u_limit_a", c.u_limit_a, "A", "the actuator limit |u| <= u_limit_a; 0 = none");
   std::vector<Problem> out = col.take();
   check_sample_time(out, sample_time_s);
+  return out;
+}
+
+std::vector<Problem> find_problems(const RepetitiveConfig& c, double sample_time_s,
+                                   const std::string& key_prefix) {
+  Collector col(key_prefix);
+  std::vector<Problem> dt_problems;
+  const bool dt_ok = check_sample_time(dt_problems, sample_time_s);
+  const bool t_ok = col.positive("period_s", c.period_s, "s", "T, the period learned");
+  col.non_negative("kr", c.kr, "(dimensionless)", "the learning gain k_r");
+  const bool lead_ok = c.lead_samples >= 0;
+  if (!lead_ok) {
+    col.add("lead_samples", std::to_string(c.lead_samples),
+            "must be an integer >= 0 (k, the phase lead z^k in samples)");
+  }
+  const bool m_ok = c.q_half_order >= 0 && c.q_half_order <= kMaxQFilterHalfOrder;
+  if (!m_ok) {
+    col.add("q_half_order", std::to_string(c.q_half_order),
+            "must be an integer in 0.." + std::to_string(kMaxQFilterHalfOrder) +
+                " (m: the Q-filter has 2m + 1 taps; 0 = Q = 1)");
+  }
+  if (m_ok && c.q_half_order > 0 && dt_ok &&
+      !(std::isfinite(c.q_cutoff_hz) && c.q_cutoff_hz > 0 && c.q_cutoff_hz < 0.5 / sample_time_s)) {
+    col.add("q_cutoff_hz", format_value(c.q_cutoff_hz),
+            "must be a finite number in (0, " + format_value(0.5 / sample_time_s) +
+                ") Hz (the Q-filter's cut-off, below the Nyquist frequency 1/(2 dt))");
+  }
+  if (c.max_samples < 1) {
+    col.add("max_samples", std::to_string(c.max_samples), "must be an integer >= 1");
+  }
+  if (dt_ok && t_ok && lead_ok && m_ok) {
+    const double n = std::round(c.period_s / sample_time_s);
+    const double need = c.q_half_order + c.lead_samples + 1.0;
+    if (!(n >= need)) {
+      col.add("period_s", format_value(c.period_s),
+              "gives N = round(T/dt) = " + format_value(n) + " samples: must be >= m + k + 1 = " +
+                  format_value(need) + " (the Q-filter's and the lead's reach)");
+    } else if (c.max_samples >= 1 && !(n <= static_cast<double>(c.max_samples))) {
+      col.add("period_s", format_value(c.period_s),
+              "gives N = round(T/dt) = " + format_value(n) + " samples of memory: more than " +
+                  "max_samples = " + std::to_string(c.max_samples));
+    }
+  }
+  std::vector<Problem> out = col.take();
+  out.insert(out.end(), dt_problems.begin(), dt_problems.end());
+  return out;
+}
+
+std::vector<Problem> find_problems(const AfcConfig& c, double sample_time_s,
+                                   const std::string& key_prefix) {
+  Collector col(key_prefix);
+  std::vector<Problem> dt_problems;
+  const bool dt_ok = check_sample_time(dt_problems, sample_time_s);
+  const bool t_ok = col.positive("period_s", c.period_s, "s", "T, the period of the harmonics");
+  if (c.count < 1 || c.count > kMaxAfcHarmonics) {
+    col.add("harmonics", std::to_string(c.count),
+            "must hold 1.." + std::to_string(kMaxAfcHarmonics) + " harmonics");
+  }
+  const int count = std::clamp(c.count, 0, kMaxAfcHarmonics);
+  for (int i = 0; i < count; ++i) {
+    const AfcHarmonic& h = c.harmonics[static_cast<std::size_t>(i)];
+    const std::string pre = "harmonics[" + std::to_string(i) + "].";
+    if (h.order < 0) {
+      col.add((pre + "order").c_str(), std::to_string(h.order),
+              "must be an integer >= 0 (the harmonic n / T; 0 = the bias)");
+    } else if (dt_ok && t_ok && !(2.0 * h.order * sample_time_s < c.period_s)) {
+      col.add(
+          (pre + "order").c_str(), std::to_string(h.order),
+          "is at or above the Nyquist frequency: n / T = " + format_value(h.order / c.period_s) +
+              " Hz, must be < 1/(2 dt) = " + format_value(0.5 / sample_time_s) + " Hz");
+    }
+    for (int j = 0; j < i; ++j) {
+      if (c.harmonics[static_cast<std::size_t>(j)].order == h.order) {
+        col.add((pre + "order").c_str(), std::to_string(h.order),
+                "repeats harmonics[" + std::to_string(j) + "].order: orders must be distinct");
+        break;
+      }
+    }
+    col.non_negative((pre + "mu").c_str(), h.mu, "per sample", "the adaptation gain mu");
+    if (!std::isfinite(h.phase_rad)) {
+      col.add((pre + "phase_rad").c_str(), format_value(h.phase_rad),
+              "must be a finite number (rad, the phase compensation)");
+    }
+  }
+  std::vector<Problem> out = col.take();
+  out.insert(out.end(), dt_problems.begin(), dt_problems.end());
   return out;
 }
 

@@ -197,6 +197,9 @@ void validate(const BenchmarkOptions& o);
                                             const std::function<void(int, int)>& progress = {});
 /// The table as printed: one line per case and controller, then mean and worst.
 [[nodiscard]] std::string format_table(const BenchmarkResult& r);
+/// The content of summary.json (schema_version 1): every case's row and each controller's
+/// mean and worst, as text (JSON, 2-space indent, a final new line).
+[[nodiscard]] std::string summary_json(const BenchmarkResult& r);
 /// DIR/summary.json (schema_version 1), DIR/report.md and (plots) DIR/ieej.png.
 void write_outputs(const BenchmarkResult& r, const std::filesystem::path& dir, bool plots);
 

@@ -243,6 +243,16 @@ class LtiController {
   [[nodiscard]] int substeps() const noexcept { return chain_.substeps(); }
   [[nodiscard]] Chain& chain() noexcept { return chain_; }
   [[nodiscard]] const Chain& chain() const noexcept { return chain_; }
+  /// The output held since the last step (what a non-finite measurement gets), and the error
+  /// held for the substeps: with the blocks' states all there is to save at a sample boundary
+  /// (every block steps at substep 0, so their held outputs are rewritten before use).
+  [[nodiscard]] Scalar held_output() const noexcept { return u_hold_; }
+  [[nodiscard]] Scalar held_error() const noexcept { return e_hold_; }
+  /// Restores held_output() and held_error() (a saved state). Real-time: yes.
+  void set_holds(Scalar u_hold, Scalar e_hold) noexcept {
+    u_hold_ = u_hold;
+    e_hold_ = e_hold;
+  }
 
  private:
   using Mask = lanes::mask_t<Scalar>;
