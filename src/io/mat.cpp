@@ -111,7 +111,7 @@ std::string mat_header_text() {
 namespace {
 
 // The .mat of a run written to `path` (created or truncated).
-void write_mat(const scenario::RunOutput& run, const std::string& path) {
+void write_mat(const analysis::RunResults& run, const std::string& path) {
   MatFile m(path);
   const auto n = run.sim.time_s.size();
   m.column("t_s", run.sim.time_s);
@@ -129,7 +129,7 @@ void write_mat(const scenario::RunOutput& run, const std::string& path) {
   for (std::size_t i = 0; i < run.controllers.size(); ++i) {
     const auto& c = run.controllers[i];
     const sim::Trace& t = run.sim.controllers[i].trace;
-    for (const auto& sig : run.scenario.record.signals) {
+    for (const auto& sig : run.info.record_signals) {
       if (sig == "e") m.column("e_" + c.name + "_um", padded(t.e_um));
       if (sig == "u") m.column("u_" + c.name + "_a", padded(t.u_a));
       if (sig == "w" && c.learning) m.column("w_" + c.name + "_a", padded(t.w_a));
@@ -154,11 +154,11 @@ void write_mat(const scenario::RunOutput& run, const std::string& path) {
 
 }  // namespace
 
-void write_mat_file(const scenario::RunOutput& run, const std::filesystem::path& path) {
+void write_mat_file(const analysis::RunResults& run, const std::filesystem::path& path) {
   write_file_atomic_via(path, [&](const std::string& tmp) { write_mat(run, tmp); });
 }
 
-std::string mat_bytes(const scenario::RunOutput& run) {
+std::string mat_bytes(const analysis::RunResults& run) {
   std::string tmpl = (std::filesystem::temp_directory_path() / "smlc-mat-XXXXXX").string();
   const int fd = ::mkstemp(tmpl.data());
   if (fd < 0) throw std::runtime_error("cannot create a temporary file for the .mat export");

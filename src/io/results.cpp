@@ -5,7 +5,6 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "../scenario/detail.hpp"
 #include "smlc/io/files.hpp"
 #include "smlc/version.hpp"
 
@@ -37,7 +36,7 @@ ojson list(const std::vector<double>& v) {
 // used, then rpe_pp, nrpe_3sigma, pes_3sigma in the scenario's position unit (_um, or _track)
 // and, with a track pitch, in % of it (_pct_tp). null when not computed (too short a run, a
 // repeat window that is not exact, a diverged controller).
-ojson repeatable_json(const analysis::ControllerMetrics& m, const scenario::Scenario& s,
+ojson repeatable_json(const analysis::ControllerMetrics& m, const analysis::RunDescription& s,
                       const analysis::RecordGeometry& g) {
   if (!m.repeatable) return nullptr;
   const analysis::RepeatableMetrics& r = *m.repeatable;
@@ -46,8 +45,8 @@ ojson repeatable_json(const analysis::ControllerMetrics& m, const scenario::Scen
   o["discard_s"] = static_cast<double>(r.discard_samples) / s.sample_rate_hz;
   o["samples_per_revolution"] = r.sectors;
   o["revolutions"] = r.revolutions;
-  const double pitch = s.metrics.track_pitch_um;
-  const bool track = s.metrics.position_unit == "track";
+  const double pitch = s.track_pitch_um;
+  const bool track = s.position_unit == "track";
   const std::string unit = track ? "_track" : "_um";
   const std::pair<const char*, double> values[] = {
       {"rpe_pp", r.rpe_pp}, {"nrpe_3sigma", r.nrpe_3sigma}, {"pes_3sigma", r.pes_3sigma}};
@@ -61,13 +60,13 @@ ojson repeatable_json(const analysis::ControllerMetrics& m, const scenario::Scen
   }
   // With runout harmonics at the sensor: the RPE's amplitude at each (frequency key -> peak
   // amplitude), what the learning removes from the PES.
-  if (!s.runout.harmonic_orders.empty()) {
+  if (!s.runout_harmonic_orders.empty()) {
     ojson h = ojson::object();
-    for (const int n : s.runout.harmonic_orders) {
+    for (const int n : s.runout_harmonic_orders) {
       const std::int64_t cycles = static_cast<std::int64_t>(n) * g.window_periods;
       if (2 * cycles > r.sectors) continue;
       const double a = analysis::rpe_harmonic_amplitude(r, cycles);
-      h[analysis::frequency_key(n * s.disturbance.f0_hz)] = finite_or_null(track ? a / pitch : a);
+      h[analysis::frequency_key(n * s.f0_hz)] = finite_or_null(track ? a / pitch : a);
     }
     o["rpe_harmonics" + unit] = h;
   }
@@ -76,25 +75,25 @@ ojson repeatable_json(const analysis::ControllerMetrics& m, const scenario::Scen
 
 }  // namespace
 
-std::string summary_json(const scenario::RunOutput& run) {
-  const scenario::Scenario& s = run.scenario;
+std::string summary_json(const analysis::RunResults& run) {
+  const analysis::RunDescription& s = run.info;
   ojson o;
   o["schema_version"] = kSchemaVersion;
   o["scenario"] = s.name;
   o["smlc_version"] = version();
   o["seed"] = s.seed;
-  o["config"] = scenario::detail::resolved_tree(s);
+  o["config"] = s.config;
   o["ticks"] = run.sim.ticks;
-  o["metrics_period_s"] = s.period_s();
+  o["metrics_period_s"] = s.period_s;
   o["repeat_window_samples"] = run.geometry.window_samples;
   o["repeat_window_periods"] = run.geometry.window_periods;
   o["repeat_window_exact"] = run.geometry.repeat_window_exact;
   o["divergence_bound_um"] = finite_or_null(run.sim.divergence_bound_um);
   ojson& cs = o["controllers"];
   cs = ojson::object();
-  const ojson cfg = scenario::detail::resolved_tree(s)["controllers"];
+  const ojson& cfg = s.config.at("controllers");
   for (std::size_t i = 0; i < run.controllers.size(); ++i) {
-    const scenario::ControllerOutcome& c = run.controllers[i];
+    const analysis::ControllerOutcome& c = run.controllers[i];
     ojson& j = cs[c.name];
     j["kind"] = c.learning ? "learning" : "baseline";
     j["gains"] = cfg[c.name];
@@ -143,12 +142,12 @@ std::string summary_json(const scenario::RunOutput& run) {
   return o.dump(2) + "\n";
 }
 
-std::vector<TimeseriesColumn> timeseries_columns(const scenario::RunOutput& run) {
+std::vector<TimeseriesColumn> timeseries_columns(const analysis::RunResults& run) {
   std::vector<TimeseriesColumn> cols;
   for (std::size_t i = 0; i < run.controllers.size(); ++i) {
     const auto& c = run.controllers[i];
     const sim::Trace& t = run.sim.controllers[i].trace;
-    for (const auto& sig : run.scenario.record.signals) {
+    for (const auto& sig : run.info.record_signals) {
       if (sig == "e") cols.push_back({"e_" + c.name + "_um", &t.e_um});
       if (sig == "u") cols.push_back({"u_" + c.name + "_a", &t.u_a});
       if (sig == "w" && c.learning) cols.push_back({"w_" + c.name + "_a", &t.w_a});
@@ -159,7 +158,7 @@ std::vector<TimeseriesColumn> timeseries_columns(const scenario::RunOutput& run)
   return cols;
 }
 
-std::string runs_summary_json(const std::vector<scenario::RunSpec>& runs,
+std::string runs_summary_json(const std::vector<analysis::RunSpec>& runs,
                               const std::vector<std::string>& run_summaries) {
   ojson top;
   ojson list = ojson::array();
@@ -191,7 +190,7 @@ namespace {
 // timeseries.csv row by row into `emit` (a chunk of rows at a time: a long run's file is not
 // held in memory whole when it goes to a file).
 template <typename Emit>
-void timeseries_rows(const scenario::RunOutput& run, Emit&& emit) {
+void timeseries_rows(const analysis::RunResults& run, Emit&& emit) {
   const auto cols = timeseries_columns(run);
   std::string out = "t_s";
   for (const auto& c : cols) {
@@ -218,14 +217,14 @@ void timeseries_rows(const scenario::RunOutput& run, Emit&& emit) {
 
 }  // namespace
 
-std::string timeseries_csv(const scenario::RunOutput& run) {
+std::string timeseries_csv(const analysis::RunResults& run) {
   std::string all;
   timeseries_rows(run, [&](std::string_view chunk) { all += chunk; });
   return all;
 }
 
-std::string psd_csv(const scenario::RunOutput& run) {
-  std::vector<const scenario::ControllerOutcome*> with;
+std::string psd_csv(const analysis::RunResults& run) {
+  std::vector<const analysis::ControllerOutcome*> with;
   for (const auto& c : run.controllers) {
     if (!c.psd.density.empty()) with.push_back(&c);
   }
@@ -249,7 +248,7 @@ std::string psd_csv(const scenario::RunOutput& run) {
   return out;
 }
 
-void write_results(const scenario::RunOutput& run, const std::filesystem::path& dir,
+void write_results(const analysis::RunResults& run, const std::filesystem::path& dir,
                    const WriteOptions& options) {
   ensure_directory(dir);
   {
@@ -258,7 +257,7 @@ void write_results(const scenario::RunOutput& run, const std::filesystem::path& 
     f.commit();
   }
   write_file_atomic(dir / "psd.csv", psd_csv(run));
-  write_mat_file(run, path_in(dir, run.scenario.name, ".mat"));
+  write_mat_file(run, path_in(dir, run.info.name, ".mat"));
   write_file_atomic(dir / "summary.json", summary_json(run));
   if (options.plots) {
     const std::string d = dir.string();

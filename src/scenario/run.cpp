@@ -1,9 +1,11 @@
 #include "smlc/scenario/run.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
 
+#include "detail.hpp"
 #include "smlc/analysis/loop_response.hpp"
 
 namespace smlc::scenario {
@@ -248,6 +250,22 @@ void predict_convergence(const Scenario& s, std::vector<ControllerOutcome>& out,
                          ": convergence analysis not available: " + e.what());
     }
   }
+}
+
+RunOutput::operator analysis::RunResults() const {
+  const Scenario& s = scenario;
+  analysis::RunDescription d;
+  d.name = s.name;
+  d.seed = s.seed;
+  d.config = detail::resolved_tree(s);
+  d.sample_rate_hz = s.sample_rate_hz;
+  d.period_s = s.period_s();
+  d.f0_hz = s.disturbance.f0_hz;
+  d.record_signals = s.record.signals;
+  d.position_unit = s.metrics.position_unit;
+  d.track_pitch_um = s.metrics.track_pitch_um;
+  d.runout_harmonic_orders = s.runout.harmonic_orders;
+  return {std::move(d), geometry, sim, controllers, warnings};
 }
 
 RunOutput run_scenario(const Scenario& s, const RunOptions& options) {

@@ -13,6 +13,7 @@
 #include "smlc/analysis/convergence.hpp"
 #include "smlc/analysis/loop_response.hpp"
 #include "smlc/analysis/metrics.hpp"
+#include "smlc/analysis/run_results.hpp"
 #include "smlc/scenario/scenario.hpp"
 #include "smlc/sim/simulation.hpp"
 
@@ -47,17 +48,8 @@ namespace smlc::scenario {
 /// The learning controller the simulator runs.
 using LearningController = SlidingModeLearningController<double, 1>;
 
-struct ControllerOutcome {
-  std::string name;
-  bool learning = false;
-  sim::RunStatus status = sim::RunStatus::kOk;
-  std::optional<double> diverged_at_s;
-  std::string diverged_cause;  ///< "non_finite" | "bound" | ""
-  analysis::ControllerMetrics metrics;
-  std::optional<analysis::ConvergenceReport> convergence;  ///< learning controllers, analyzed
-  std::optional<std::string> convergence_error;            ///< why the analysis failed
-  analysis::Psd psd;  ///< Welch PSD of e over the averaging window (empty if none), um^2/Hz
-};
+/// Each controller's outcome (analysis/run_results.hpp: below io, which writes it).
+using ControllerOutcome = analysis::ControllerOutcome;
 
 struct RunOptions {
   bool analyze = true;  ///< predict convergence of the learning controllers
@@ -75,6 +67,10 @@ struct RunOutput {
   std::vector<ControllerOutcome> controllers;  ///< in scenario order
   std::vector<std::string> warnings;           ///< printed before the run by the CLI
   double wall_s = 0;                           ///< simulation wall time
+
+  /// The view the results files are written from (io/results.hpp takes it, so io depends on
+  /// no scenario header): what they record of the scenario, and references into this output.
+  operator analysis::RunResults() const;
 };
 
 /// The prediction alone (for warnings before a run and `smlc analyze`): one outcome per

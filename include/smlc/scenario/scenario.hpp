@@ -18,6 +18,7 @@
 #include <string_view>
 #include <vector>
 
+#include "smlc/analysis/run_results.hpp"
 #include "smlc/control/problem.hpp"
 #include "smlc/kernel/lti_controller.hpp"
 #include "smlc/kernel/pid.hpp"
@@ -181,11 +182,9 @@ struct EventConfig {
 /// measurement_glitch, ...); "" for an unknown kind.
 [[nodiscard]] std::string_view event_value_key(std::string_view kind) noexcept;
 
-/// One [[runs]] entry: the scenario with the `set` overrides ("key=value", as --set) applied.
-struct RunSpec {
-  std::string name;  ///< the run's folder
-  std::vector<std::string> set;
-};
+/// One [[runs]] entry: the scenario with the `set` overrides ("key=value", as --set) applied
+/// (defined in analysis/run_results.hpp, below io, which writes it).
+using RunSpec = analysis::RunSpec;
 
 /// A fully resolved, validated scenario.
 struct Scenario {
