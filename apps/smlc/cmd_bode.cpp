@@ -157,8 +157,9 @@ std::string with_suffix(const std::string& path, const std::string& name) {
 
 // smlc bode --scenario FILE --response R [--controller NAME]: the response of each controller's
 // linear loop (w~ = 0, Q = 0) on the scenario's plant at the controller rate, sensor delay
-// included (scenario::scenario_response). One controller (named, or the only one), or the
-// plant: one CSV to stdout or --out; several: --out and --plot name one file per controller
+// included (scenario::scenario_response; a multirate lti chain's loop lifted exactly to Ts at
+// the sensor sample, docs/lti.md "Multirate loops"). One controller (named, or the only one), or
+// the plant: one CSV to stdout or --out; several: --out and --plot name one file per controller
 // (FILE_<name>.csv), and stdout is refused (the CSV would mix them).
 void run_scenario_bode(const BodeOptions& o, bool plant_flags_given) {
   if (plant_flags_given) {

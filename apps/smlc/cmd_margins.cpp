@@ -21,7 +21,8 @@ void add_margins_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "margins",
       "Loop margins of each controller's feedback part (PD/PID; the SMLC's with w~ = 0, Q = 0) "
-      "on the scenario's plant at the controller rate, sensor delay included: crossover = the "
+      "on the scenario's plant at the controller rate, sensor delay included; a multirate lti "
+      "chain's loop lifted exactly to Ts at the sensor sample (docs/lti.md): crossover = the "
       "lowest 0 dB crossing, gain and phase margins = the minimum over all crossings.\n"
       "Example: smlc margins --scenario scenarios/examples/vcm_60hz_pd_vs_smlc.toml --json");
   cmd->add_option("--scenario", opt->file, "scenario file")->required();
@@ -40,8 +41,8 @@ void add_margins_command(CLI::App& app) {
       StabilityMargins m;
       bool stable = false;
       if (c.is_lti() || c.is_plugin()) {
-        // Its chain C(z) (single-rate: a multirate chain is refused by scenario_response, exit
-        // 2, rather than given the margins of a PD with zero gains).
+        // Its chain C(z) on the plant; a multirate chain's loop lifted exactly to Ts at the
+        // sensor sample (scenario_response), not the margins of a PD with zero gains.
         m = stability_margins(scenario::scenario_response(s, c.name, analysis::Response::kLoop));
         stable =
             is_stable(scenario::scenario_response(s, c.name, analysis::Response::kDisturbance));

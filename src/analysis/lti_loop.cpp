@@ -61,7 +61,8 @@ StateSpace lifted_loop(const LiftedLoopSpec& spec) {
   };
   const Matrix q = p.C() * xp;  // 1 x N
   const Matrix y = D == 0 ? q : unit(np + D - 1);
-  const Matrix e_in = -y;  // the chain's input
+  const bool open = spec.open_at_sensor;
+  const Matrix e_in = open ? unit(iw) : Matrix(-y);  // the chain's input
   Matrix s = Matrix::Zero(1, N);
   Matrix eprev_new, integ_new;
   if (surface) {
@@ -87,7 +88,7 @@ StateSpace lifted_loop(const LiftedLoopSpec& spec) {
   for (int j = 0; j < S; ++j) {
     const Matrix pre = run(0, split, j, e_in);
     if (!surface && j == 0) s = -pre;
-    const Matrix u = run(split, nb, j, pre + unit(iw));
+    const Matrix u = run(split, nb, j, open ? pre : Matrix(pre + unit(iw)));
     xp = p.A() * xp + p.B() * (u + unit(id));
   }
   // The new state, row by row.
@@ -103,7 +104,7 @@ StateSpace lifted_loop(const LiftedLoopSpec& spec) {
     next.row(i_eprev + 1) = integ_new;
   }
   Matrix out(2, N);
-  out.row(0) = q;
+  out.row(0) = open ? y : q;
   out.row(1) = s;
   return StateSpace(next.leftCols(n), next.rightCols(2), out.leftCols(n), out.rightCols(2), ts);
 }

@@ -563,8 +563,10 @@ void check_feedback_loop(LoaderAccess& L, const Scenario& s, const ControllerCon
 
 }  // namespace detail
 
-StateSpace lifted_feedback_loop(const Scenario& s, const ControllerConfig& c, InjectionPoint inject,
-                                LearningSignal learn) {
+namespace {
+// The lifted loop's spec of controller c on the scenario (its blocks, the plant at Ts /
+// substeps, the sensor delay, the surface's gains).
+analysis::LiftedLoopSpec loop_spec(const Scenario& s, const ControllerConfig& c) {
   analysis::LiftedLoopSpec spec;
   spec.plant = discrete_plant(s);
   spec.substeps = s.plant.substeps;
@@ -572,11 +574,25 @@ StateSpace lifted_feedback_loop(const Scenario& s, const ControllerConfig& c, In
   for (DiscreteBlock& b : controller_blocks(s, c)) {
     spec.blocks.push_back({std::move(b.sys), b.rate_divisor});
   }
-  spec.inject = inject;
-  spec.learn = learn;
   spec.lambda = c.smlc.Lambda;
   spec.gamma = c.smlc.Gamma;
+  return spec;
+}
+}  // namespace
+
+StateSpace lifted_feedback_loop(const Scenario& s, const ControllerConfig& c, InjectionPoint inject,
+                                LearningSignal learn) {
+  analysis::LiftedLoopSpec spec = loop_spec(s, c);
+  spec.inject = inject;
+  spec.learn = learn;
   return analysis::lifted_loop(spec);
+}
+
+StateSpace lifted_open_loop(const Scenario& s, const ControllerConfig& c) {
+  analysis::LiftedLoopSpec spec = loop_spec(s, c);
+  spec.open_at_sensor = true;
+  const StateSpace l = analysis::lifted_loop(spec);
+  return StateSpace(l.A(), l.B().leftCols(1), l.C().topRows(1), l.D().topLeftCorner(1, 1), l.dt());
 }
 
 StateSpace lifted_feedback_loop(const Scenario& s, const ControllerConfig& c) {

@@ -138,30 +138,76 @@ PidConfig linear_part(const ControllerConfig& c) {
   return {c.smlc.K, c.smlc.Lambda, c.smlc.Gamma, 0.0};
 }
 
-// C(z) of an lti controller (or a plug-in's feedback) at the controller rate: its blocks in
-// series. Single-rate only (a block at Ts/m has no transfer function at Ts).
-StateSpace chain_controller(const Scenario& s, const ControllerConfig& c) {
+namespace {
+
+// Whether controller c's loop runs anything faster than Ts: a block at Ts/m or the plant at
+// Ts/substeps.
+bool multirate(const Scenario& s, const std::vector<DiscreteBlock>& blocks) {
+  return s.plant.substeps != 1 ||
+         std::any_of(blocks.begin(), blocks.end(),
+                     [](const DiscreteBlock& b) { return b.rate_divisor != 1; });
+}
+
+// C(z) of a single-rate lti controller (or a plug-in's feedback): its blocks in series.
+StateSpace chain_controller(const std::vector<DiscreteBlock>& blocks) {
   StateSpace out;
   bool first = true;
-  for (const DiscreteBlock& b : controller_blocks(s, c)) {
-    if (b.rate_divisor != 1 || s.plant.substeps != 1) {
-      throw std::invalid_argument(
-          "controllers." + c.name + ": " + b.key + " runs at Ts/" + std::to_string(b.rate_divisor) +
-          " with plant.substeps = " + std::to_string(s.plant.substeps) +
-          ": a multirate loop has no single-rate response (its exact lifted loop: "
-          "scenario::lifted_feedback_loop)");
-    }
+  for (const DiscreteBlock& b : blocks) {
     out = first ? b.sys : series(out, b.sys);
     first = false;
   }
   return out;
 }
 
+// The responses of a multirate loop at the PES rate Ts, lifted exactly (docs/lti.md
+// "Multirate loops"): the open loop L(z) of the loop broken at the sensor sample
+// (lifted_open_loop: the chain at Ts, its filters at Ts/m, the hold at Ts/substeps, the plant at
+// Ts/substeps with its exact delay, the sensor delay), S and T from it; the disturbance held
+// over Ts at the plant input to the sensor's reading from the closed loop lifted
+// (lifted_feedback_loop: input d to the true error, then the sensor delay). The controller
+// alone has no transfer function at Ts: its output changes within a sample.
+StateSpace multirate_response(const Scenario& s, const ControllerConfig& c,
+                              const std::vector<DiscreteBlock>& blocks, analysis::Response which) {
+  const double ts = 1.0 / s.sample_rate_hz;
+  switch (which) {
+    case analysis::Response::kLoop:
+      return lifted_open_loop(s, c);
+    case analysis::Response::kSensitivity:
+      return feedback(gain(1.0, ts), lifted_open_loop(s, c));
+    case analysis::Response::kComplementary:
+      return feedback(lifted_open_loop(s, c), 1.0);
+    case analysis::Response::kDisturbance: {
+      const StateSpace cl =
+          lifted_feedback_loop(s, c, InjectionPoint::kPlantInput, LearningSignal::kFeedback);
+      const StateSpace d_to_e(cl.A(), cl.B().rightCols(1), cl.C().topRows(1),
+                              cl.D().topRightCorner(1, 1), cl.dt());
+      if (s.sensor.delay_samples == 0) return d_to_e;
+      return series(d_to_e, discrete_delay(s.sensor.delay_samples, ts));
+    }
+    case analysis::Response::kPlant:
+    case analysis::Response::kController:
+      break;
+  }
+  std::string fast = "the plant runs at Ts/" + std::to_string(s.plant.substeps);
+  for (const DiscreteBlock& b : blocks) {
+    if (b.rate_divisor != 1) fast = b.key + " runs at Ts/" + std::to_string(b.rate_divisor);
+  }
+  throw std::invalid_argument(
+      "controllers." + c.name + ": " + fast +
+      ": a multirate controller has no transfer function at Ts (its output changes within a "
+      "sample); its loop, sensitivity, complementary and disturbance responses are lifted "
+      "exactly to Ts");
+}
+
+}  // namespace
+
 StateSpace scenario_response(const Scenario& s, const std::string& name, analysis::Response which) {
   for (const ControllerConfig& c : s.controllers) {
     if (c.name != name) continue;
     if (c.is_lti() || c.is_plugin()) {
-      return analysis::loop_system(loop_plant(s), chain_controller(s, c), 0, which);
+      const std::vector<DiscreteBlock> blocks = controller_blocks(s, c);
+      if (multirate(s, blocks)) return multirate_response(s, c, blocks, which);
+      return analysis::loop_system(loop_plant(s), chain_controller(blocks), 0, which);
     }
     return analysis::loop_system(loop_plant(s), linear_part(c), 0, which);
   }

@@ -250,7 +250,9 @@ TEST_F(Cli, RunsOfAScenarioEachGetAFolder) {
 
 // margins of lti controllers come from their chain C(z), not from a PD with zero gains: a
 // single-rate chain gets finite margins (the PID + notch example run at one rate), a multirate
-// chain is refused (exit 2, the key and why) instead of printed as "UNSTABLE ... nan".
+// chain those of its loop lifted exactly to Ts (docs/lti.md "Multirate loops"; the loop itself
+// is checked against a simulated sine response in test_multirate_response.cpp); bode refuses
+// the multirate controller alone (it has no transfer function at Ts), exit 2 naming the block.
 TEST_F(Cli, MarginsOfLtiControllersUseTheirChain) {
   const std::string f = "scenarios/examples/vcm_pid_notch_plugin.toml";
   const Result one = sh("smlc margins --scenario " + f +
@@ -265,10 +267,26 @@ TEST_F(Cli, MarginsOfLtiControllersUseTheirChain) {
     EXPECT_GT(j[c]["phase_margin_deg"].get<double>(), 20.0) << c;  // a tuned loop, not 0 or inf
     EXPECT_TRUE(j[c]["crossover_hz"].is_number()) << c;
   }
-  const Result multi = sh("smlc margins --scenario " + f, dir_);
-  EXPECT_EQ(multi.code, 2) << multi.out;
-  EXPECT_NE(multi.out.find("a multirate loop has no single-rate response"), std::string::npos)
-      << multi.out;
+  const Result multi = sh("smlc margins --scenario " + f + " --json", dir_);
+  ASSERT_EQ(multi.code, 0) << multi.out;
+  const auto jm = nlohmann::json::parse(multi.out.substr(multi.out.find('{')));
+  for (const char* c : {"pid", "smlc_pid"}) {
+    EXPECT_TRUE(jm[c]["closed_loop_stable"].get<bool>()) << c;
+    ASSERT_TRUE(jm[c]["phase_margin_deg"].is_number()) << multi.out;
+    EXPECT_GT(jm[c]["phase_margin_deg"].get<double>(), 20.0) << c;
+    // Another loop than the single-rate one (notches and hold at Ts/2, not at Ts).
+    EXPECT_NE(jm[c]["phase_margin_deg"].get<double>(), j[c]["phase_margin_deg"].get<double>());
+  }
+  const Result ctl =
+      sh("smlc bode --scenario " + f + " --controller pid --response controller", dir_);
+  EXPECT_EQ(ctl.code, 2) << ctl.out;
+  EXPECT_NE(ctl.out.find("blocks.notch2 runs at Ts/2: a multirate controller has no transfer "
+                         "function at Ts"),
+            std::string::npos)
+      << ctl.out;
+  const Result loop =
+      sh("smlc bode --scenario " + f + " --controller pid --freq-hz 100,1000", dir_);
+  EXPECT_EQ(loop.code, 0) << loop.out;
 }
 
 // Every scenario file of the repository validates and runs (each of its [[runs]]); without

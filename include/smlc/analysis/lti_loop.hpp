@@ -12,6 +12,7 @@
 /// The learning part is the linear map from w~ to s (input 0 -> output 1); Q = 0 (the switching
 /// term is not linear). X holds the plant's state, the sensor delay line, the blocks' states and
 /// (surface) the previous error and the integral. Exact: no single-rate approximation.
+/// With open_at_sensor the loop is broken at the sensor instead (LiftedLoopSpec).
 /// Real-time: no.
 #include <vector>
 
@@ -33,6 +34,11 @@ struct LiftedLoopSpec {
   InjectionPoint inject = InjectionPoint::kPlantInput;
   LearningSignal learn = LearningSignal::kFeedback;
   double lambda = 0, gamma = 0;  ///< the surface (learn = kSurface), 1/s and 1/s^2
+  /// The loop broken at the sensor (smlc bode and margins on a multirate loop): the chain's
+  /// input is input 0 instead of -y (no w~ is added anywhere) and output 0 is the sensor's
+  /// reading y (after the sensor delay), so input 0 -> output 0 is the open loop L(z) at Ts
+  /// that v = -y closes. Exact: the only signal crossing the break is the Ts-rate sample.
+  bool open_at_sensor = false;
 };
 
 /// The lifted loop (header comment). Throws std::invalid_argument naming the problem (a plant

@@ -309,6 +309,13 @@ struct DiscreteBlock {
 [[nodiscard]] StateSpace lifted_feedback_loop(const Scenario& s, const ControllerConfig& c,
                                               InjectionPoint inject, LearningSignal learn);
 
+/// The loop of an lti controller (or a plug-in's feedback) broken at the sensor sample and lifted
+/// exactly to the controller rate (analysis::LiftedLoopSpec::open_at_sensor): the open loop
+/// L(z) at Ts from the chain's input to the sensor's reading, every block at its rate, the plant
+/// at Ts / plant.substeps with its delays, the sensor delay; SISO. What smlc bode and margins
+/// show of a multirate loop (docs/lti.md "Multirate loops"). Throws std::invalid_argument.
+[[nodiscard]] StateSpace lifted_open_loop(const Scenario& s, const ControllerConfig& c);
+
 /// Keys with a numeric value for sweeps: reads a key's value (nullopt when not numeric or not
 /// set) so that a sweep can name it in its table.
 [[nodiscard]] std::optional<double> numeric_value(const Scenario& s, const std::string& key);
