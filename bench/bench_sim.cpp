@@ -8,6 +8,7 @@
 //   BM_ClosedLoopSmlc     the same with the SMLC (N = 25, sp = 1.5 h: 4 active coefficients)
 //   BM_ClosedLoopSmlcDense  the same on the dense plant stepper (what the modal form gains)
 //   BM_BatchedSmlc/<threads>  32 SMLC runs with gain and plant variations, batched engine
+//   BM_BatchedSmlcTraces/1    the same returning the runs' error traces
 // Each runs with repetitions and reports mean, median, stddev, min and max over them: the
 // median and the worst case (max time, i.e. min items/s) are what docs/performance.md quotes.
 //
@@ -190,7 +191,38 @@ smlc::batch::BatchSpec batched_workload(int threads) {
   return b;
 }
 
+// The error of every run streamed (BatchSpec::on_block) into a buffer of its own that is kept
+// across iterations, as BM_ClosedLoopSmlc records into its ring: the same work per lane. The
+// set-up (modal forms, z tables, lane groups) is inside the timing.
 void BM_BatchedSmlc(benchmark::State& state) {
+  smlc::batch::BatchSpec b = batched_workload(static_cast<int>(state.range(0)));
+  b.record_e = false;
+  std::vector<std::vector<double>> rec(b.runs.size(),
+                                       std::vector<double>(static_cast<std::size_t>(b.ticks)));
+  b.on_block = [&rec](const smlc::batch::LaneBlock& v) {
+    std::copy(v.e_um.begin(), v.e_um.end(), rec[v.run].begin() + v.first_tick);
+  };
+  std::int64_t diverged = 0;
+  for (auto _ : state) {
+    const smlc::batch::BatchResult r = smlc::batch::run_batch(b);
+    for (const auto& run : r.runs) diverged += run.status != smlc::sim::RunStatus::kOk;
+    benchmark::DoNotOptimize(rec.data());
+  }
+  if (diverged > 0) state.SkipWithError("a run diverged");
+  state.SetItemsProcessed(state.iterations() * b.ticks * static_cast<std::int64_t>(b.runs.size()));
+  state.SetLabel(smlc::batch::batch_isa());
+}
+BENCHMARK(BM_BatchedSmlc)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Apply(add_statistics);
+
+// The same batch returning every run's error trace (BatchResult::runs[i].e_um): fresh memory on
+// every call, whose first touch (page faults; under a hypervisor, its faults too) costs more
+// than the simulation on this machine (docs/performance.md).
+void BM_BatchedSmlcTraces(benchmark::State& state) {
   const smlc::batch::BatchSpec b = batched_workload(static_cast<int>(state.range(0)));
   std::int64_t diverged = 0;
   for (auto _ : state) {
@@ -202,9 +234,8 @@ void BM_BatchedSmlc(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * b.ticks * static_cast<std::int64_t>(b.runs.size()));
   state.SetLabel(smlc::batch::batch_isa());
 }
-BENCHMARK(BM_BatchedSmlc)
+BENCHMARK(BM_BatchedSmlcTraces)
     ->Arg(1)
-    ->Arg(2)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond)
     ->Apply(add_statistics);

@@ -6,34 +6,32 @@
 #include <cstring>
 #include <exception>
 #include <limits>
+#include <map>
 #include <memory>
 #include <span>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <type_traits>
 
+#include "lane_loop.hpp"
 #include "smlc/control/validate.hpp"
-#include "smlc/kernel/lti_stepper.hpp"
-#include "smlc/kernel/modal_stepper.hpp"
-#include "smlc/kernel/pid.hpp"
-#include "smlc/kernel/simd_lanes.hpp"
-#include "smlc/kernel/smlc.hpp"
 #include "smlc/lti/modal.hpp"
 
 namespace smlc::batch {
 namespace {
 
-constexpr int W = kLanes;
-using L = Lanes<double, W>;
-using LMask = lanes::Mask<double, W>;
-using LStatus = std::array<StepStatus, W>;
-// The two steppers of sim::LtiPlant<16>, per lane: modal when every run of the group has a
-// verified modal form (as sim::init_lti_plant decides for each run alone), else dense.
-using DensePlant = DiscreteLtiStepper<L, 16, 1, 1>;
-using ModalPlant = ModalLtiStepper<L, 8>;
+using detail::BlockAccount;
+using detail::BlockIo;
+using detail::DensePlant;
+using detail::Group;
+using detail::L;
+using detail::LStatus;
+using detail::ModalPlant;
+using detail::Pid;
+using detail::Smlc;
+using detail::W;
 using Form = ModalForm<8>;
-using Pid = PidController<L>;
-using Smlc = SlidingModeLearningController<L, 1>;
 constexpr std::int64_t kBlock = 1024;
 constexpr double kNoBound = std::numeric_limits<double>::max();
 
@@ -48,98 +46,6 @@ struct LanePack {
     return x;
   }
 };
-
-// The sensor of sim::ClosedLoop::measure, per lane.
-struct Sensor {
-  double resolution_um = 0.0;
-  double inv_resolution = 0.0;
-  int delay = 0;
-  int ring_pos = 0;
-  std::array<L, sim::kMaxSensorDelaySamples + 1> ring{};
-
-  L measure(L q_plus_noise) noexcept {
-    L y = q_plus_noise;
-    if (resolution_um > 0) {
-      const L t = y * L(inv_resolution) + L(0.5);
-      L f;
-      for (int l = 0; l < W; ++l) f.set(l, std::floor(t[l]));
-      y = L(resolution_um) * f;
-    }
-    if (delay == 0) return y;
-    ring[static_cast<std::size_t>(ring_pos)] = y;
-    int out = ring_pos - delay;
-    if (out < 0) out += sim::kMaxSensorDelaySamples + 1;
-    ring_pos = ring_pos == sim::kMaxSensorDelaySamples ? 0 : ring_pos + 1;
-    return ring[static_cast<std::size_t>(out)];
-  }
-};
-
-template <class Ctrl, class Plant>
-struct Group {
-  Plant plant{};
-  Ctrl ctrl{};
-  Sensor sensor{};
-  double limit_a = 0.0;
-  int substeps = 1;
-};
-
-struct BlockIo {
-  const L* d = nullptr;  // input disturbance
-  const L* m = nullptr;  // measurement signal
-  const L* r = nullptr;  // reference
-  L* e = nullptr;        // true error
-  L* u = nullptr;        // command after the actuator limit
-  LStatus* st = nullptr;
-};
-
-// sim::ClosedLoop::tick, operation for operation, on W lanes.
-template <class Ctrl, class Plant>
-inline void advance(Group<Ctrl, Plant>& g, std::int64_t n, const BlockIo& io) noexcept {
-  const L hi(g.limit_a);
-  const L lo(-g.limit_a);
-  const bool limited = g.limit_a > 0;
-  for (std::int64_t i = 0; i < n; ++i) {
-    const L q = g.plant.predicted_output();  // as sim::LtiPlant::output()
-    const L y = g.sensor.measure(q + io.m[i]);
-    const StepResult<L> r = g.ctrl.step(y - io.r[i]);
-    L u = r.u;
-    if (limited) u = lanes::select(u < lo, lo, lanes::select(hi < u, hi, u));  // std::clamp
-    const L applied = u + io.d[i];
-    for (int s = 0; s < g.substeps; ++s) g.plant.step(applied);
-    io.e[i] = q - io.r[i];
-    io.u[i] = u;
-    io.st[i] = r.status;
-  }
-}
-
-// The batched loop, compiled three times; the loader picks the best for the machine (ifunc).
-#define SMLC_BATCH_CLONES __attribute__((target_clones("avx512f", "avx2", "default"), flatten))
-SMLC_BATCH_CLONES void advance_pid(Group<Pid, DensePlant>& g, std::int64_t n,
-                                   const BlockIo& io) noexcept {
-  advance(g, n, io);
-}
-SMLC_BATCH_CLONES void advance_smlc(Group<Smlc, DensePlant>& g, std::int64_t n,
-                                    const BlockIo& io) noexcept {
-  advance(g, n, io);
-}
-SMLC_BATCH_CLONES void advance_pid(Group<Pid, ModalPlant>& g, std::int64_t n,
-                                   const BlockIo& io) noexcept {
-  advance(g, n, io);
-}
-SMLC_BATCH_CLONES void advance_smlc(Group<Smlc, ModalPlant>& g, std::int64_t n,
-                                    const BlockIo& io) noexcept {
-  advance(g, n, io);
-}
-#undef SMLC_BATCH_CLONES
-
-template <class Plant>
-void advance_block(Group<Pid, Plant>& g, std::int64_t n, const BlockIo& io) {
-  advance_pid(g, n, io);
-}
-template <class Plant>
-void advance_block(Group<Smlc, Plant>& g, std::int64_t n, const BlockIo& io) {
-  advance_smlc(g, n, io);
-}
 
 // Per-lane generators of one signal; a signal without noise is the same for every seed and is
 // generated once for the group.
@@ -241,42 +147,21 @@ void record_lane(const BatchSpec& spec, int l, std::int64_t k0, std::int64_t don
 }
 
 // The accounting of a block in which every real lane is running and stays within the bound
-// (the common case): per lane the same operations in the same order as sim::simulate (sum of
-// u^2 tick by tick, peak |u|, status counts). Returns false (nothing done) when a lane stopped
-// before or stops in this block: the per-lane path handles that. Scalar code on the lanes'
-// values: this bookkeeping written on 8-lane vectors in a target_clones function failed under
-// ASan+UBSan at -O1 (stack-buffer-underflow on a misaligned 64-byte spill of lanes::abs).
+// (the common case), from the loop's lane sums (BlockAccount: per lane the same operations in
+// the same order as sim::simulate: sum of u^2 tick by tick, peak |u|) and the status counts.
+// Returns false (nothing done) when a lane stopped before or stops in this block: the per-lane
+// path handles that.
 bool account_block(const BatchSpec& spec, const std::array<std::size_t, W>& idx, int real,
                    std::int64_t k0, std::int64_t n, const std::vector<L>& be,
-                   const std::vector<L>& bu, const std::vector<LStatus>& bst, const L& bound,
-                   std::array<LaneAccount, W>& acc, std::vector<RunResult>& results) {
-  constexpr double kMax = std::numeric_limits<double>::max();
+                   const std::vector<L>& bu, const std::vector<LStatus>& bst,
+                   const BlockAccount& lanes_acc, std::array<LaneAccount, W>& acc,
+                   std::vector<RunResult>& results) {
   for (int l = 0; l < real; ++l) {
-    if (!acc[static_cast<std::size_t>(l)].running) return false;
-  }
-  const auto magnitude = [](double x) { return x < 0 ? -x : x; };  // lanes::abs per lane
-  for (std::int64_t i = 0; i < n; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    for (int l = 0; l < real; ++l) {
-      // sim::ClosedLoop::check: |e| <= bound and |u| <= max (false for NaN)
-      if (!(magnitude(be[k][l]) <= bound[l] && magnitude(bu[k][l]) <= kMax)) return false;
-    }
-  }
-  std::array<double, W> sum2{}, peak{};
-  for (int l = 0; l < real; ++l) {
-    sum2[static_cast<std::size_t>(l)] = acc[static_cast<std::size_t>(l)].sum_u2;
-    peak[static_cast<std::size_t>(l)] = acc[static_cast<std::size_t>(l)].u_peak;
+    if (!acc[static_cast<std::size_t>(l)].running || !lanes_acc.ok[l]) return false;
   }
   std::array<std::int64_t, W> nonfinite{}, saturated{};
   for (std::int64_t i = 0; i < n; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    for (int l = 0; l < real; ++l) {
-      const auto j = static_cast<std::size_t>(l);
-      const double u = bu[k][l];
-      sum2[j] = sum2[j] + u * u;
-      const double au = magnitude(u);
-      peak[j] = peak[j] < au ? au : peak[j];  // std::max(peak, |u|)
-    }
     // The W statuses as one word: all kOk (0) in the common case.
     std::uint64_t word = 0;
     static_assert(sizeof(LStatus) == sizeof(word) && StepStatus::kOk == StepStatus{0});
@@ -290,8 +175,8 @@ bool account_block(const BatchSpec& spec, const std::array<std::size_t, W>& idx,
   for (int l = 0; l < real; ++l) {
     LaneAccount& ac = acc[static_cast<std::size_t>(l)];
     RunResult& res = results[idx[static_cast<std::size_t>(l)]];
-    ac.sum_u2 = sum2[static_cast<std::size_t>(l)];
-    ac.u_peak = peak[static_cast<std::size_t>(l)];
+    ac.sum_u2 = lanes_acc.sum_u2[l];
+    ac.u_peak = lanes_acc.u_peak[l];
     res.nonfinite_measurements += nonfinite[l];
     res.saturated_ticks += saturated[l];
     record_lane(spec, l, k0, n, be, bu, ac, res);
@@ -356,8 +241,16 @@ void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
     gin.fill(n, bd.data());
     gmeas.fill(n, bm.data());
     gref.fill(n, br.data());
-    advance_block(g, n, io);
-    if (account_block(spec, idx, real, k0, n, be, bu, bst, bounds, acc, results)) {
+    // The loop's sums start from each lane's totals so far (spare lanes: their run's).
+    BlockAccount lanes_acc;
+    lanes_acc.bound = bounds;
+    for (int l = 0; l < W; ++l) {
+      const LaneAccount& ac = acc[static_cast<std::size_t>(std::min(l, real - 1))];
+      lanes_acc.sum_u2.set(l, ac.sum_u2);
+      lanes_acc.u_peak.set(l, ac.u_peak);
+    }
+    detail::advance_block(g, n, io, lanes_acc);
+    if (account_block(spec, idx, real, k0, n, be, bu, bst, lanes_acc, acc, results)) {
       lane_done.fill(n);
       stream(k0);
       continue;
@@ -542,8 +435,27 @@ BatchResult run_batch(const BatchSpec& spec) {
   }
   std::vector<Form> forms(spec.runs.size());
   std::vector<char> modal_ok(spec.runs.size());
+  // The modal form of each distinct plant once (a seed sweep runs one plant in every lane):
+  // runs whose matrices have the same bits share it.
+  std::map<std::string, std::size_t> first_with;
   for (std::size_t i = 0; i < spec.runs.size(); ++i) {
-    modal_ok[i] = modal_form(spec.runs[i].plant, forms[i]).ok ? 1 : 0;
+    const StateSpace& p = spec.runs[i].plant;
+    std::string key;
+    for (const Matrix* m : {&p.A(), &p.B(), &p.C(), &p.D()}) {
+      const Eigen::Index dims[2] = {m->rows(), m->cols()};
+      key.append(reinterpret_cast<const char*>(dims), sizeof dims);
+      key.append(reinterpret_cast<const char*>(m->data()),
+                 static_cast<std::size_t>(m->size()) * sizeof(double));
+    }
+    const double dt = p.dt();
+    key.append(reinterpret_cast<const char*>(&dt), sizeof dt);
+    const auto [it, fresh] = first_with.emplace(std::move(key), i);
+    if (fresh) {
+      modal_ok[i] = modal_form(p, forms[i]).ok ? 1 : 0;
+    } else {
+      forms[i] = forms[it->second];
+      modal_ok[i] = modal_ok[it->second];
+    }
   }
   const std::vector<GroupPlan> plans = plan_groups(spec, modal_ok);
   out.groups = static_cast<int>(plans.size());

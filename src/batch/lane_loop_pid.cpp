@@ -1,0 +1,28 @@
+// The batched loop of PD/PID lane groups (lane_loop_body.hpp, both plant realisations),
+// compiled for three instruction sets. Keep this file to the loop.
+#include "lane_loop_body.hpp"
+
+namespace smlc::batch::detail {
+namespace {
+
+SMLC_BATCH_CLONES void advance_pid_dense(Group<Pid, DensePlant>& g, std::int64_t n,
+                                         const BlockIo& io, BlockAccount& acc) noexcept {
+  advance(g, n, io, acc);
+}
+SMLC_BATCH_CLONES void advance_pid_modal(Group<Pid, ModalPlant>& g, std::int64_t n,
+                                         const BlockIo& io, BlockAccount& acc) noexcept {
+  advance(g, n, io, acc);
+}
+
+}  // namespace
+
+void advance_block(Group<Pid, DensePlant>& g, std::int64_t n, const BlockIo& io,
+                   BlockAccount& acc) noexcept {
+  advance_pid_dense(g, n, io, acc);
+}
+void advance_block(Group<Pid, ModalPlant>& g, std::int64_t n, const BlockIo& io,
+                   BlockAccount& acc) noexcept {
+  advance_pid_modal(g, n, io, acc);
+}
+
+}  // namespace smlc::batch::detail

@@ -1,0 +1,20 @@
+// The batched loop of SMLC on dense-plant lane groups (lane_loop_body.hpp), compiled for three
+// instruction sets. Keep this file to the loop: every line here is compiled three times.
+#include "lane_loop_body.hpp"
+
+namespace smlc::batch::detail {
+namespace {
+
+SMLC_BATCH_CLONES void advance_smlc_dense(Group<Smlc, DensePlant>& g, std::int64_t n,
+                                          const BlockIo& io, BlockAccount& acc) noexcept {
+  advance(g, n, io, acc);
+}
+
+}  // namespace
+
+void advance_block(Group<Smlc, DensePlant>& g, std::int64_t n, const BlockIo& io,
+                   BlockAccount& acc) noexcept {
+  advance_smlc_dense(g, n, io, acc);
+}
+
+}  // namespace smlc::batch::detail
