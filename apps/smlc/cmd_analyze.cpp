@@ -71,7 +71,7 @@ void run_analyze_scenario(const AnalyzeOptions& o) {
   nlohmann::json all = nlohmann::json::object();
   int learning = 0;
   for (const scenario::ControllerConfig& c : s.controllers) {
-    if (!c.learning) continue;
+    if (!c.learning || c.is_peer()) continue;  // the peers: smlc compare reports theirs
     ++learning;
     analysis::ConvergenceInputs in = scenario::convergence_inputs(s, c);
     in.progress = [&](const std::string& line) {

@@ -9,6 +9,7 @@
 #include "scenario_cli.hpp"
 #include "smlc/io/files.hpp"
 #include "smlc/io/learned_state.hpp"
+#include "smlc/io/peer_state.hpp"
 #include "smlc/io/results.hpp"
 #include "smlc/scenario/report.hpp"
 #include "smlc/scenario/run.hpp"
@@ -40,6 +41,8 @@ struct StateFiles {
   std::optional<io::LearnedState> start;
   std::optional<io::LearnedState> end;
   std::string note;
+  std::string peer;  ///< "rc" / "afc" when the controller is a peer (io/peer_state.hpp)
+  std::optional<io::PeerState> peer_start, peer_end;
 };
 
 StateFiles prepare_state_files(const std::vector<scenario::Scenario>& runs, const Options& opt) {
@@ -73,10 +76,33 @@ StateFiles prepare_state_files(const std::vector<scenario::Scenario>& runs, cons
                          (names.empty() ? std::string("none") : names) +
                          "): name one with --state-controller, nothing written");
   }
+  const scenario::ControllerConfig& chosen =
+      *std::find_if(s.controllers.begin(), s.controllers.end(),
+                    [&](const auto& c) { return c.name == f.controller; });
+  f.peer = chosen.peer;
+  if (!opt.load_state.empty() && chosen.is_peer()) {
+    // The peer's file, checked against a controller of the same configuration before the run.
+    try {
+      const io::PeerState saved =
+          io::parse_peer_state(io::read_text_file(opt.load_state), opt.load_state);
+      const double dt = 1.0 / s.sample_rate_hz;
+      if (chosen.peer == "rc") {
+        RepetitiveController<double> probe;
+        (void)probe.init(chosen.rc, dt);
+        io::apply_peer_state(saved, probe, plant_description(s), opt.load_state);
+      } else {
+        AdaptiveFeedforwardController<double> probe;
+        (void)probe.init(chosen.afc, dt);
+        io::apply_peer_state(saved, probe, plant_description(s), opt.load_state);
+      }
+      f.peer_start = saved;
+    } catch (const std::exception& e) {
+      throw CliExit(2, std::string("smlc run: --load-state: ") + e.what() + "\nnothing written");
+    }
+    return f;
+  }
   if (!opt.load_state.empty()) {
-    const auto& cfg = std::find_if(s.controllers.begin(), s.controllers.end(), [&](const auto& c) {
-                        return c.name == f.controller;
-                      })->smlc;
+    const auto& cfg = chosen.smlc;
     try {
       io::LearnedState saved = io::read_learned_state_file(opt.load_state);
       scenario::LearningController probe;
@@ -109,6 +135,24 @@ scenario::RunOutput run_one(const scenario::Scenario& s, const std::filesystem::
       if (name == state->controller) state->end = io::capture_learned_state(c, plant);
     };
     if (!state->note.empty()) std::cerr << who << "--load-state: " << state->note << "\n";
+    const std::string source = opt.load_state;
+    ro.on_rc_start = [state, plant, source](const std::string& name,
+                                            RepetitiveController<double>& c) {
+      if (name == state->controller && state->peer_start)
+        io::apply_peer_state(*state->peer_start, c, plant, source);
+    };
+    ro.on_rc_end = [state, plant](const std::string& name, const RepetitiveController<double>& c) {
+      if (name == state->controller) state->peer_end = io::capture_peer_state(c, plant);
+    };
+    ro.on_afc_start = [state, plant, source](const std::string& name,
+                                             AdaptiveFeedforwardController<double>& c) {
+      if (name == state->controller && state->peer_start)
+        io::apply_peer_state(*state->peer_start, c, plant, source);
+    };
+    ro.on_afc_end = [state, plant](const std::string& name,
+                                   const AdaptiveFeedforwardController<double>& c) {
+      if (name == state->controller) state->peer_end = io::capture_peer_state(c, plant);
+    };
   }
   ro.analyze = !opt.no_analysis;
   // The prediction first, so that its warning comes before the run.
@@ -176,7 +220,8 @@ void add_run_command(CLI::App& app) {
                 "skip the convergence prediction of the learning controllers");
   cmd->add_option("--save-state", opt->save_state,
                   "after the run, save the learned state of the learning controller (its "
-                  "coefficients, phase clock and sliding-surface memory, checksummed) to FILE");
+                  "coefficients, phase clock and sliding-surface memory, checksummed; for rc*, "
+                  "afc*: the RC's memory, the AFC's coefficients and clock) to FILE");
   cmd->add_option("--load-state", opt->load_state,
                   "start the learning controller from the learned state in FILE (refused, exit "
                   "2, when it is corrupt, out of range or learned with another N, dt, gains or "
@@ -205,8 +250,13 @@ void add_run_command(CLI::App& app) {
                                  " diverged: its learned state is not saved to " + opt->save_state);
           }
         }
-        if (!state.end) throw CliExit(1, "smlc run: no learned state to save (a bug in smlc)");
-        io::write_learned_state_file(opt->save_state, *state.end);
+        if (!state.peer.empty()) {
+          if (!state.peer_end) throw CliExit(1, "smlc run: no learned state to save (a bug)");
+          io::write_file_atomic(opt->save_state, io::serialize_peer_state(*state.peer_end));
+        } else {
+          if (!state.end) throw CliExit(1, "smlc run: no learned state to save (a bug in smlc)");
+          io::write_learned_state_file(opt->save_state, *state.end);
+        }
         std::cout << "wrote the learned state of controllers." << state.controller << " to "
                   << opt->save_state << "\n";
       }

@@ -22,5 +22,6 @@ void add_analyze_command(CLI::App& app);
 void add_reproduce_command(CLI::App& app);
 void add_faults_command(CLI::App& app);
 void add_benchmark_command(CLI::App& app);
+void add_compare_command(CLI::App& app);
 
 }  // namespace smlc::cli

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   smlc::cli::add_reproduce_command(app);
   smlc::cli::add_faults_command(app);
   smlc::cli::add_benchmark_command(app);
+  smlc::cli::add_compare_command(app);
   try {
     app.parse(argc, argv);
     // Data on stdout that could not be written (a full device, a closed pipe) is a failure.

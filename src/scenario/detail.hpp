@@ -94,4 +94,15 @@ void check_feedback_loop(LoaderAccess& L, const Scenario& s, const ControllerCon
 /// Whether a [controllers.<name>] table is an lti controller (its `type` is "lti").
 bool is_lti_table(const nlohmann::json& table);
 
+// --- the peers: rc* and afc* (load_peers.cpp)
+
+/// Whether a controller name is a peer's (rc..., afc...).
+bool is_peer_name(std::string_view name);
+/// A peer's keys (feedback, inject, period_s, its gains); gains not given are left to tune.
+void read_peer_controller(LoaderAccess& L, ControllerConfig& c, const Scenario& s);
+/// Tunes each peer's gains not given by its own analysis (docs/controllers.md) and checks its
+/// stability on the loop (when `check_stability`); needs the controllers' feedback checked
+/// (check_feedback_blocks).
+void resolve_peers(LoaderAccess& L, Scenario& s, bool check_stability);
+
 }  // namespace smlc::scenario::detail

@@ -6,10 +6,12 @@
 #include <sstream>
 
 #include "smlc/control/problem.hpp"
+#include "smlc/kernel/repetitive.hpp"
 
 namespace smlc::scenario {
 
 void add_controller_block_keys(std::vector<KeySpec>& k);
+void add_peer_keys(std::vector<KeySpec>& k);
 
 namespace {
 
@@ -391,6 +393,7 @@ std::vector<KeySpec> build_table() {
   common("controllers.<pd*>.");
   common("controllers.<smlc*>.");
   add_controller_block_keys(k);
+  add_peer_keys(k);
   // --- [[events]]: applied before the tick they fall on (messages number them from 1)
   k.push_back({"events[].kind",
                T::kString,
@@ -563,6 +566,66 @@ void add_controller_block_keys(std::vector<KeySpec>& k) {
   }
 }
 
+// The peers' keys (docs/controllers.md): the repetitive controller (controllers.<rc*>.*) and
+// adaptive feedforward cancellation (controllers.<afc*>.*), both plug-ins on an lti
+// controller's C(z) (load_peers.cpp).
+void add_peer_keys(std::vector<KeySpec>& k) {
+  using T = KeyType;
+  auto key = [](std::string_view prefix, std::string_view leaf) {
+    static std::deque<std::string> storage;  // deque: elements never move (views stay valid)
+    storage.push_back(std::string(prefix) + std::string(leaf));
+    return std::string_view(storage.back());
+  };
+  for (const std::string_view pre :
+       {std::string_view("controllers.<rc*>."), std::string_view("controllers.<afc*>.")}) {
+    const bool rc = pre == "controllers.<rc*>.";
+    k.push_back({key(pre, "feedback"), T::kString, "-", "",
+                 "required: the name of an lti controller of this file whose C(z) is the "
+                 "baseline; w enters with the sign of C e (u = -F C e - w at plant_input)"});
+    k.push_back({key(pre, "inject"),
+                 T::kString,
+                 "-",
+                 "\"plant_input\"",
+                 "where w enters: plant_input (after the whole chain) or before_filters (after "
+                 "the controller's own block, through its filters)",
+                 -kInf,
+                 kInf,
+                 false,
+                 {"plant_input", "before_filters"}});
+    k.push_back({key(pre, "period_s"), T::kFloat, "s", "1/disturbance.f0_hz",
+                 rc ? "the period T the controller assumes: N = round(T fs) samples of memory"
+                    : "the period T the controller assumes (harmonic n is n/T)",
+                 0, kInf, true});
+    k.push_back({key(pre, "target_factor"), T::kFloat, "-", "0.5",
+                 rc ? "the tuning's target per period for the slowest learned harmonic (used "
+                      "when kr is not given)"
+                    : "the tuning's target per period for each harmonic (used when mu is not "
+                      "given)",
+                 0, 1, true});
+    if (rc) {
+      k.push_back({key(pre, "kr"), T::kFloat, "A/um", "from check_repetitive (target_factor)",
+                   "learning gain k_r of v = w + k_r e[k + lead]", 0, kInf, true});
+      k.push_back({key(pre, "lead_samples"), T::kInt, "samples", "from check_repetitive",
+                   "the phase lead k (z^k) of the update", 0, 1024});
+      k.push_back({key(pre, "q_half_order"), T::kInt, "-", "from check_repetitive",
+                   "Q-filter of 2m + 1 taps (Hamming-windowed sinc, zero phase); 0 = Q = 1", 0,
+                   kMaxQFilterHalfOrder});
+      k.push_back({key(pre, "q_cutoff_hz"), T::kFloat, "Hz", "from check_repetitive",
+                   "the Q-filter's cut-off f_c (below sample_rate_hz / 2; with q_half_order > 0)",
+                   0, kInf, true});
+    } else {
+      k.push_back({key(pre, "harmonics"), T::kIntArray, "-",
+                   "the disturbance's and the runout's orders (0 with a bias)",
+                   "the harmonics n/T cancelled (order 0 = the bias), distinct, below Nyquist", 0,
+                   1e9});
+      k.push_back({key(pre, "mu"), T::kFloatArray, "A/um", "from tune_afc (target_factor)",
+                   "adaptation gain mu_h of each harmonic", 0});
+      k.push_back({key(pre, "phase_rad"), T::kFloatArray, "rad", "arg G at each harmonic",
+                   "phase compensation phi_h of each harmonic (G: the loop's map w -> e)"});
+    }
+  }
+}
+
 namespace {
 
 std::string_view last_component(std::string_view key) {
@@ -596,10 +659,12 @@ std::string generic_key(std::string_view key) {
   if (dot == std::string_view::npos) return std::string(key);
   const std::string_view name = rest.substr(0, dot);
   const std::string_view leaf = rest.substr(dot + 1);
-  // Names that start with neither smlc nor pd are lti controllers (type = "lti").
-  const char* kind = name.substr(0, 4) == "smlc" ? "<smlc*>"
-                     : name.substr(0, 2) == "pd" ? "<pd*>"
-                                                 : "<lti>";
+  // Names that start with none of smlc, pd, rc, afc are lti controllers (type = "lti").
+  const char* kind = name.substr(0, 4) == "smlc"  ? "<smlc*>"
+                     : name.substr(0, 2) == "pd"  ? "<pd*>"
+                     : name.substr(0, 2) == "rc"  ? "<rc*>"
+                     : name.substr(0, 3) == "afc" ? "<afc*>"
+                                                  : "<lti>";
   return std::string(kCtl) + kind + "." + std::string(leaf);
 }
 

@@ -101,6 +101,14 @@ std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::
                   [](const ScenarioProblem& p) { return p.is_error(); })) {
     return std::nullopt;
   }
+  {
+    detail::Access access(L);  // rc*, afc*: their tuning and check on the loop (load_peers.cpp)
+    detail::resolve_peers(access, s, options.check_closed_loop);
+  }
+  if (std::any_of(L.problems.begin(), L.problems.end(),
+                  [](const ScenarioProblem& p) { return p.is_error(); })) {
+    return std::nullopt;
+  }
   return s;
 }
 

@@ -19,6 +19,10 @@ ControllerConfig build_controller(Loader& L, const std::string& name, const Scen
   ControllerConfig c;
   c.name = name;
   Access access(L);
+  if (is_peer_name(name)) {  // rc*, afc*: load_peers.cpp
+    read_peer_controller(access, c, s);
+    return c;
+  }
   if (!starts_with(name, "pd") && !starts_with(name, "smlc")) {
     read_lti_controller(access, c, s.sample_rate_hz);
     return c;
@@ -128,7 +132,7 @@ void build_controllers(Loader& L, Scenario& s) {
   }
   const double dt = 1.0 / s.sample_rate_hz;
   for (const ControllerConfig& c : s.controllers) {
-    if (c.is_lti()) continue;  // its blocks: check_feedback_blocks
+    if (c.is_lti() || c.is_peer()) continue;  // blocks: check_feedback_blocks; peers: their own
     const std::string pre = "controllers." + c.name;
     std::vector<Problem> found =
         c.learning ? find_problems(c.smlc, dt, pre) : find_problems(c.pid, dt, pre);

@@ -154,7 +154,9 @@ void build_events(Loader& L, Scenario& s) {
       }
       if (value_ok) {
         for (const auto& c : s.controllers) {
-          if (!c.learning || (!e.controller.empty() && c.name != e.controller)) continue;
+          if (!c.learning || c.is_peer() || (!e.controller.empty() && c.name != e.controller)) {
+            continue;  // a peer's period is fixed at init (the event leaves it alone)
+          }
           if (c.smlc.N >= 2 && !s.allow_undersampled_basis &&
               !basis_fits(c.smlc, e.value, 1 / fs)) {
             L.add(pre + ".period_s", format_value(e.value),

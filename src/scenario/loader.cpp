@@ -361,10 +361,12 @@ void Loader::check_keys(const json& node, const std::string& path) {
       } else if (!v.is_object()) {
         add(full, value_text(v), "must be a table of controller keys ([controllers." + k + "])");
         bad_.insert(full);
-      } else if (!starts_with(k, "pd") && !starts_with(k, "smlc") && !detail::is_lti_table(v)) {
+      } else if (!starts_with(k, "pd") && !starts_with(k, "smlc") && !detail::is_peer_name(k) &&
+                 !detail::is_lti_table(v)) {
         add(full, "{...}",
-            "controller names must start with pd (a baseline) or smlc (a learning "
-            "controller), or the table must have type = \"lti\" (docs/controller.md)");
+            "controller names must start with pd (a baseline), smlc (a learning controller), "
+            "rc or afc (the peers: docs/controllers.md), or the table must have type = \"lti\" "
+            "(docs/controller.md)");
         bad_.insert(full);
       } else {
         check_keys(v, full);
@@ -395,7 +397,7 @@ void Loader::check_keys(const json& node, const std::string& path) {
     const KeySpec* spec = find_key(full);
     if (!spec) {
       if (starts_with(full, "controllers.") && !starts_with(full, "controllers.smlc") &&
-          find_key("controllers.smlc." + k)) {
+          !detail::is_peer_name(full.substr(12)) && find_key("controllers.smlc." + k)) {
         add(full, shown(full, v),
             "applies to learning controllers only (names starting with smlc); a baseline "
             "(pd*) takes K, Lambda, Gamma, u_limit_a");

@@ -74,6 +74,11 @@ sim::SimulationSpec simulation_spec(const Scenario& s) {
       cs2.inject = c.inject == "before_filters" ? InjectionPoint::kBeforeFilters
                                                 : InjectionPoint::kPlantInput;
       cs2.learn = c.learn_from == "feedback" ? LearningSignal::kFeedback : LearningSignal::kSurface;
+      if (c.is_peer()) {
+        cs2.kind = c.peer == "rc" ? sim::ControllerKind::kRepetitive : sim::ControllerKind::kAfc;
+        cs2.rc = c.rc;
+        cs2.afc = c.afc;
+      }
     }
     spec.controllers.push_back(cs2);
   }
@@ -255,7 +260,7 @@ void predict_convergence(const Scenario& s, std::vector<ControllerOutcome>& out,
                          std::vector<std::string>& warnings,
                          const std::function<void(const std::string&)>& progress) {
   for (const ControllerConfig& c : s.controllers) {
-    if (!c.learning) continue;
+    if (!c.learning || c.is_peer()) continue;  // the peers' analysis: analysis/repetitive, afc
     ControllerOutcome* o = nullptr;
     for (auto& x : out) {
       if (x.name == c.name) o = &x;
@@ -358,8 +363,32 @@ RunOutput run_scenario(const Scenario& s, const RunOptions& options) {
     if (split) rep[c].add(v.pes_um);
   };
   for (sim::ControllerSpec& c : spec.controllers) {
-    if (c.kind != sim::ControllerKind::kSmlc) continue;
     const std::string name = c.name;
+    if (c.kind == sim::ControllerKind::kRepetitive) {
+      if (options.on_rc_start) {
+        c.on_rc_start = [&options, name](RepetitiveController<double>& l) {
+          options.on_rc_start(name, l);
+        };
+      }
+      if (options.on_rc_end) {
+        c.on_rc_end = [&options, name](const RepetitiveController<double>& l) {
+          options.on_rc_end(name, l);
+        };
+      }
+    }
+    if (c.kind == sim::ControllerKind::kAfc) {
+      if (options.on_afc_start) {
+        c.on_afc_start = [&options, name](AdaptiveFeedforwardController<double>& l) {
+          options.on_afc_start(name, l);
+        };
+      }
+      if (options.on_afc_end) {
+        c.on_afc_end = [&options, name](const AdaptiveFeedforwardController<double>& l) {
+          options.on_afc_end(name, l);
+        };
+      }
+    }
+    if (c.kind != sim::ControllerKind::kSmlc) continue;
     if (options.on_learning_start) {
       c.on_start = [&options, name](LearningController& ctl) {
         options.on_learning_start(name, ctl);

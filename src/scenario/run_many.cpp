@@ -16,6 +16,10 @@ namespace smlc::scenario {
 std::string batch_refusal(const Scenario& s, const sim::SimulationSpec& spec) {
   for (const ControllerConfig& c : s.controllers) {
     if (c.is_lti()) return "controllers." + c.name + " is an lti chain";
+    if (c.is_peer()) {
+      return "controllers." + c.name + " is a " +
+             (c.peer == "rc" ? "repetitive controller" : "AFC") + " plug-in";
+    }
     if (c.is_plugin()) return "controllers." + c.name + " is a learning plug-in";
   }
   if (spec.plant.nonlinear) return "the plant is nonlinear";

@@ -172,6 +172,32 @@ ojson resolved_tree(const Scenario& s) {
       g["filters"] = c.filters;
       continue;
     }
+    if (c.is_peer()) {  // rc*, afc*: resolved (tuned) gains, rerun as given
+      g["feedback"] = c.feedback;
+      g["inject"] = c.inject;
+      g["target_factor"] = c.target_factor;
+      if (c.peer == "rc") {
+        g["period_s"] = c.rc.period_s;
+        g["kr"] = c.rc.kr;
+        g["lead_samples"] = c.rc.lead_samples;
+        g["q_half_order"] = c.rc.q_half_order;
+        if (c.rc.q_half_order > 0) g["q_cutoff_hz"] = c.rc.q_cutoff_hz;
+      } else {
+        g["period_s"] = c.afc.period_s;
+        std::vector<int> orders;
+        std::vector<double> mu, phase;
+        for (int i = 0; i < c.afc.count; ++i) {
+          const AfcHarmonic& h = c.afc.harmonics[static_cast<std::size_t>(i)];
+          orders.push_back(h.order);
+          mu.push_back(h.mu);
+          phase.push_back(h.phase_rad);
+        }
+        g["harmonics"] = orders;
+        g["mu"] = mu;
+        g["phase_rad"] = phase;
+      }
+      continue;
+    }
     if (!c.learning) {
       g["K"] = c.pid.K;
       g["Lambda"] = c.pid.Lambda;

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "smlc/control/validate.hpp"
+#include "smlc/kernel/peer_plugin.hpp"
 #include "smlc/kernel/phase_clock.hpp"
 #include "smlc/lti/modal.hpp"
 
@@ -24,6 +25,7 @@ using Pid = PidController<double>;
 using Smlc = SlidingModeLearningController<double, 1>;
 using LtiCtl = LtiController<double>;
 using Plugin = LearningPlugin<double>;
+using RcPeer = RepetitivePeer;
 
 // Owns a clone of a NonlinearPlant prototype (one virtual call per plant step).
 struct NlPlant {
@@ -36,7 +38,9 @@ struct NlPlant {
 using AnyLoop =
     std::variant<ClosedLoop<Lti, Pid>, ClosedLoop<Lti, Smlc>, ClosedLoop<NlPlant, Pid>,
                  ClosedLoop<NlPlant, Smlc>, ClosedLoop<Lti, LtiCtl>, ClosedLoop<Lti, Plugin>,
-                 ClosedLoop<NlPlant, LtiCtl>, ClosedLoop<NlPlant, Plugin>>;
+                 ClosedLoop<NlPlant, LtiCtl>, ClosedLoop<NlPlant, Plugin>, ClosedLoop<Lti, RcPeer>,
+                 ClosedLoop<Lti, AfcPeer>, ClosedLoop<NlPlant, RcPeer>,
+                 ClosedLoop<NlPlant, AfcPeer>>;
 
 constexpr std::int64_t kBlock = 1024;
 constexpr double kNoBound = std::numeric_limits<double>::max();
@@ -158,6 +162,12 @@ std::string chain_problem(const ControllerSpec& c, double dt, int substeps) {
   if (c.kind == ControllerKind::kLti) {
     LtiCtl probe;
     st = probe.init(blocks, substeps);
+  } else if (c.kind == ControllerKind::kRepetitive) {
+    RcPeer probe;
+    st = probe.init(c.rc, dt, blocks, substeps, c.inject);
+  } else if (c.kind == ControllerKind::kAfc) {
+    AfcPeer probe;
+    st = probe.init(c.afc, dt, blocks, substeps, c.inject);
   } else {
     Plugin probe;
     st = probe.init(c.smlc, dt, blocks, substeps, c.inject, c.learn);
@@ -180,6 +190,22 @@ AnyLoop make_loop_with(const SimulationSpec& spec, const ControllerSpec& c, doub
     l.plant = make_plant<Plant>(spec);
     (void)l.controller.init(c.smlc, dt, chain_blocks(c), spec.plant.substeps, c.inject, c.learn);
     l.configure(spec.sensor, spec.actuator, spec.plant.substeps, dt);
+    return l;
+  }
+  if (c.kind == ControllerKind::kRepetitive) {
+    ClosedLoop<Plant, RcPeer> l;
+    l.plant = make_plant<Plant>(spec);
+    (void)l.controller.init(c.rc, dt, chain_blocks(c), spec.plant.substeps, c.inject);
+    l.configure(spec.sensor, spec.actuator, spec.plant.substeps, dt);
+    if (c.on_rc_start) c.on_rc_start(l.controller.learner());
+    return l;
+  }
+  if (c.kind == ControllerKind::kAfc) {
+    ClosedLoop<Plant, AfcPeer> l;
+    l.plant = make_plant<Plant>(spec);
+    (void)l.controller.init(c.afc, dt, chain_blocks(c), spec.plant.substeps, c.inject);
+    l.configure(spec.sensor, spec.actuator, spec.plant.substeps, dt);
+    if (c.on_afc_start) c.on_afc_start(l.controller.learner());
     return l;
   }
   if (c.kind == ControllerKind::kPid) {
@@ -510,12 +536,23 @@ std::vector<std::string> find_simulation_problems(const SimulationSpec& spec) {
     }
     if (!fs_ok) continue;
     const std::string key = "controllers." + c.name;
-    if (c.kind == ControllerKind::kLti || c.kind == ControllerKind::kPlugin) {
+    const bool peer = c.kind == ControllerKind::kRepetitive || c.kind == ControllerKind::kAfc;
+    if (c.kind == ControllerKind::kLti || c.kind == ControllerKind::kPlugin || peer) {
       if (p.substeps >= 1) {
         const std::string why = chain_problem(c, 1.0 / fs, p.substeps);
         if (!why.empty()) out.push_back(pre + "." + why);
       }
       if (c.kind == ControllerKind::kLti) continue;
+    }
+    if (c.kind == ControllerKind::kRepetitive) {
+      const InitStatus st = check_config(c.rc, 1.0 / fs);
+      if (st != InitStatus::kOk) out.push_back(pre + ".rc: " + to_string(st));
+      continue;
+    }
+    if (c.kind == ControllerKind::kAfc) {
+      const InitStatus st = check_config(c.afc, 1.0 / fs);
+      if (st != InitStatus::kOk) out.push_back(pre + ".afc: " + to_string(st));
+      continue;
     }
     const std::vector<Problem> found = c.kind != ControllerKind::kPid
                                            ? find_problems(c.smlc, 1.0 / fs, key)
@@ -673,11 +710,15 @@ SimulationResult simulate(const SimulationSpec& spec) {
   if (!runs.empty()) run_pass(spec, runs, out.controllers);
   for (LoopRun& run : runs) {
     const ControllerSpec& c = spec.controllers[static_cast<std::size_t>(run.index)];
-    if (!c.on_end) continue;
     std::visit(
         [&](auto& l) {
-          if constexpr (std::is_same_v<std::decay_t<decltype(l.controller)>, Smlc>) {
-            c.on_end(l.controller);
+          using Ctl = std::decay_t<decltype(l.controller)>;
+          if constexpr (std::is_same_v<Ctl, Smlc>) {
+            if (c.on_end) c.on_end(l.controller);
+          } else if constexpr (std::is_same_v<Ctl, RcPeer>) {
+            if (c.on_rc_end) c.on_rc_end(l.controller.learner());
+          } else if constexpr (std::is_same_v<Ctl, AfcPeer>) {
+            if (c.on_afc_end) c.on_afc_end(l.controller.learner());
           }
         },
         run.loop);

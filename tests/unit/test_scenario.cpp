@@ -76,8 +76,8 @@ TEST(Scenario, LearningKeysOnABaselineAreNamed) {
             "u_limit_a\n");
   EXPECT_EQ(problems(kBase + "[controllers.lqr]\nK = 1.0\n"),
             "t.toml:13:14: controllers.lqr = {...}: controller names must start with pd (a "
-            "baseline) or smlc (a learning controller), or the table must have type = \"lti\" "
-            "(docs/controller.md)\n");
+            "baseline), smlc (a learning controller), rc or afc (the peers: "
+            "docs/controllers.md), or the table must have type = \"lti\" (docs/controller.md)\n");
 }
 
 TEST(Scenario, WrongTypesAreErrors) {

@@ -58,6 +58,11 @@ struct RunOptions {
   /// initialised controller before its first tick, and after its last tick.
   std::function<void(const std::string&, LearningController&)> on_learning_start;
   std::function<void(const std::string&, const LearningController&)> on_learning_end;
+  /// The same for the peers' learners (rc*, afc*; io/peer_state.hpp).
+  std::function<void(const std::string&, RepetitiveController<double>&)> on_rc_start;
+  std::function<void(const std::string&, const RepetitiveController<double>&)> on_rc_end;
+  std::function<void(const std::string&, AdaptiveFeedforwardController<double>&)> on_afc_start;
+  std::function<void(const std::string&, const AdaptiveFeedforwardController<double>&)> on_afc_end;
 };
 
 struct RunOutput {

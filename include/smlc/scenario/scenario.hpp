@@ -20,8 +20,10 @@
 
 #include "smlc/analysis/run_results.hpp"
 #include "smlc/control/problem.hpp"
+#include "smlc/kernel/afc.hpp"
 #include "smlc/kernel/lti_controller.hpp"
 #include "smlc/kernel/pid.hpp"
+#include "smlc/kernel/repetitive.hpp"
 #include "smlc/kernel/smlc.hpp"
 #include "smlc/lti/lti.hpp"
 #include "smlc/plant/vcm.hpp"
@@ -144,7 +146,9 @@ struct BlockConfig {
 };
 
 struct ControllerConfig {
-  std::string name;  ///< "pd..." (baseline), "smlc..." (learning), else an lti controller
+  /// "pd..." (baseline), "smlc..." (learning), "rc..." / "afc..." (the peers: learning
+  /// plug-ins, load_peers.cpp), else an lti controller
+  std::string name;
   bool learning = false;
   PidConfig pid{};                   ///< baseline: K, Lambda, Gamma, u_limit_a
   SmlcConfig smlc{};                 ///< learning: every key; sp_s resolved
@@ -155,6 +159,14 @@ struct ControllerConfig {
   std::string feedback;
   std::string learn_from = "surface";  ///< surface | feedback
   std::string inject = "plant_input";  ///< plant_input | before_filters
+  /// The peers (docs/controllers.md): "rc" (rc*) or "afc" (afc*), "" otherwise. A peer is a
+  /// learning plug-in (learning, feedback set); its gains are below, resolved (tuned by its
+  /// own analysis when not given: target_factor per period).
+  std::string peer;
+  RepetitiveConfig rc{};
+  AfcConfig afc{};
+  double target_factor = 0.5;  ///< the tuning's per-period target (rc*, afc*)
+  [[nodiscard]] bool is_peer() const noexcept { return !peer.empty(); }
   [[nodiscard]] bool is_lti() const noexcept { return type == "lti"; }
   [[nodiscard]] bool is_plugin() const noexcept { return learning && !feedback.empty(); }
 };
@@ -315,6 +327,13 @@ struct DiscreteBlock {
 /// at Ts / plant.substeps with its delays, the sensor delay; SISO. What smlc bode and margins
 /// show of a multirate loop (docs/lti.md "Multirate loops"). Throws std::invalid_argument.
 [[nodiscard]] StateSpace lifted_open_loop(const Scenario& s, const ControllerConfig& c);
+/// The loop map from a peer's w (rc*, afc*: entering with the feedback's sign) to the error it
+/// measures (the lifted loop, lifted_feedback_loop, with the sensor delay), discrete SISO at
+/// Ts. Throws std::invalid_argument.
+[[nodiscard]] StateSpace peer_map(const Scenario& s, const ControllerConfig& c);
+/// The harmonics a peer learns by default: the disturbance's and the runout's orders with a
+/// nonzero amplitude, and 0 with a bias, sorted.
+[[nodiscard]] std::vector<int> peer_default_harmonics(const Scenario& s);
 
 /// Keys with a numeric value for sweeps: reads a key's value (nullopt when not numeric or not
 /// set) so that a sweep can name it in its table.

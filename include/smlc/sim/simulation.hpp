@@ -24,8 +24,10 @@
 #include <vector>
 
 #include "smlc/disturbance/disturbance.hpp"
+#include "smlc/kernel/afc.hpp"
 #include "smlc/kernel/lti_controller.hpp"
 #include "smlc/kernel/pid.hpp"
+#include "smlc/kernel/repetitive.hpp"
 #include "smlc/kernel/smlc.hpp"
 #include "smlc/lti/lti.hpp"
 #include "smlc/sim/closed_loop.hpp"
@@ -65,6 +67,9 @@ enum class ControllerKind : std::uint8_t {
   kSmlc = 1,    ///< SlidingModeLearningController
   kLti = 2,     ///< LtiController: u = -C(z) e of a chain of blocks (kernel/lti_controller.hpp)
   kPlugin = 3,  ///< LearningPlugin: the SMLC's learning on a chain's feedback
+  /// PeerPlugin (kernel/peer_plugin.hpp): the repetitive controller on a chain's feedback
+  kRepetitive = 4,
+  kAfc = 5,  ///< PeerPlugin: adaptive feedforward cancellation on a chain's feedback
 };
 
 /// One block of a chain: discrete SISO at dt / rate_divisor (rate_divisor divides substeps).
@@ -79,12 +84,19 @@ struct ControllerSpec {
   PidConfig pid{};                       ///< when kind == kPid
   SmlcConfig smlc{};                     ///< when kind == kSmlc or kPlugin (K unused by kPlugin)
   std::vector<ChainBlockSpec> blocks{};  ///< kLti, kPlugin: the chain C (block 0) then filters
-  InjectionPoint inject = InjectionPoint::kPlantInput;  ///< kPlugin
+  InjectionPoint inject = InjectionPoint::kPlantInput;  ///< kPlugin, kRepetitive, kAfc
   LearningSignal learn = LearningSignal::kSurface;      ///< kPlugin
+  RepetitiveConfig rc{};                                ///< kRepetitive
+  AfcConfig afc{};                                      ///< kAfc
   /// kSmlc only, optional: called with the initialised controller before its first tick (to
   /// restore a learned state), and with the controller after its last tick (to save it).
   std::function<void(SlidingModeLearningController<double, 1>&)> on_start;
   std::function<void(const SlidingModeLearningController<double, 1>&)> on_end;
+  /// kRepetitive / kAfc, optional: the same for the peer's learner (its learned state).
+  std::function<void(RepetitiveController<double>&)> on_rc_start;
+  std::function<void(const RepetitiveController<double>&)> on_rc_end;
+  std::function<void(AdaptiveFeedforwardController<double>&)> on_afc_start;
+  std::function<void(const AdaptiveFeedforwardController<double>&)> on_afc_end;
 };
 
 /// Which signals to record, and how often.

@@ -1,0 +1,241 @@
+// The peers as scenario controllers (issue 14): rc* and afc* plug-ins on an lti baseline,
+// loaded (keys validated with the key named), tuned by their own analysis, run, rerun from the
+// resolved configuration, refused by the batched engine; and smlc compare on a small loop.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "smlc/scenario/compare.hpp"
+#include "smlc/scenario/run.hpp"
+#include "smlc/scenario/scenario.hpp"
+
+namespace sc = smlc::scenario;
+namespace {
+
+// scenarios/compare/vcm_1khz.toml's loop, noise-free, 30 periods of 10 Hz.
+const std::string kLoop = R"(name = "peers"
+sample_rate_hz = 1000.0
+duration_periods = 30
+[disturbance]
+f0_hz = 10.0
+bias_a = 0.001
+harmonic_orders = [1, 2, 4]
+harmonic_amplitudes_a = [0.01, 0.005, 0.0025]
+[record]
+signals = ["e", "u", "w"]
+[controllers.base]
+type = "lti"
+design = "tf"
+num = [0.0026700598999999997, -0.002417]
+den = [1.0, 0.0]
+dt_s = 0.001
+)";
+
+const std::string kPeers = R"(
+[controllers.rc]
+feedback = "base"
+[controllers.afc]
+feedback = "base"
+)";
+
+sc::LoadResult load(const std::string& text, std::vector<std::string> sets = {}) {
+  sc::LoadOptions o;
+  o.overrides = std::move(sets);
+  return sc::load_scenario_text(text, "peers.toml", ".", o);
+}
+
+const sc::ControllerConfig& named(const sc::Scenario& s, const std::string& n) {
+  for (const auto& c : s.controllers) {
+    if (c.name == n) return c;
+  }
+  throw std::runtime_error("no controller " + n);
+}
+
+bool has_problem(const sc::LoadResult& r, const std::string& key, const std::string& words) {
+  for (const auto& p : r.problems) {
+    if (p.is_error() && p.problem.key == key && p.to_string().find(words) != std::string::npos) {
+      return true;
+    }
+  }
+  return false;
+}
+
+TEST(PeerScenario, TunedByTheirOwnAnalysisAndLearn) {
+  const sc::LoadResult r = load(kLoop + kPeers);
+  ASSERT_TRUE(r.ok()) << r.problems_text();
+  const sc::Scenario& s = *r.scenario;
+  const auto& rc = named(s, "rc");
+  EXPECT_EQ(rc.peer, "rc");
+  EXPECT_GT(rc.rc.kr, 0);
+  EXPECT_GE(rc.rc.lead_samples, 0);
+  EXPECT_GE(rc.rc.q_half_order, 0);
+  const auto& afc = named(s, "afc");
+  ASSERT_EQ(afc.afc.count, 4);  // the bias and the harmonics 1, 2, 4
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_GT(afc.afc.harmonics[static_cast<std::size_t>(i)].mu, 0);
+    EXPECT_TRUE(std::isfinite(afc.afc.harmonics[static_cast<std::size_t>(i)].phase_rad));
+  }
+  sc::RunOptions ro;
+  ro.analyze = false;
+  ro.psd = false;
+  const sc::RunOutput out = sc::run_scenario(s, ro);
+  ASSERT_EQ(out.controllers.size(), 3u);
+  const auto metric = [&](const std::string& n) {
+    for (const auto& o : out.controllers) {
+      if (o.name == n) {
+        EXPECT_EQ(o.status, smlc::sim::RunStatus::kOk) << n;
+        return o.metrics.steady_rms_um.value_or(1e300);
+      }
+    }
+    return 1e300;
+  };
+  const double base = metric("base");
+  // Tuned for 0.5 per period, 30 periods: the AFC cancels the disturbance's own harmonics
+  // exactly, still decaying in the steady window (0.5^27 = 7e-9 of period 1; measured 8e-11 of
+  // the baseline, bound 1e-8); the RC's
+  // Q-filter (|Q| < 1 at the harmonics) leaves (1 - Q)/(1 - lambda) of each: below 2e-3 of the
+  // baseline (measured 9.6e-4).
+  EXPECT_LT(metric("afc"), 1e-8 * base);
+  EXPECT_LT(metric("rc"), 2e-3 * base);
+}
+
+TEST(PeerScenario, ResolvedConfigurationRerunsToTheSameBytes) {
+  const sc::LoadResult r = load(kLoop + kPeers);
+  ASSERT_TRUE(r.ok()) << r.problems_text();
+  const std::string json = sc::to_json(*r.scenario);
+  const sc::LoadResult again = sc::load_scenario_text(json, "summary.json", ".", {}, true);
+  ASSERT_TRUE(again.ok()) << again.problems_text();
+  EXPECT_EQ(sc::to_json(*again.scenario), json);
+  const sc::LoadResult toml = load(sc::to_toml(*r.scenario));
+  ASSERT_TRUE(toml.ok()) << toml.problems_text();
+  EXPECT_EQ(sc::to_json(*toml.scenario), json);
+}
+
+TEST(PeerScenario, KeysAreValidatedWithTheKeyNamed) {
+  EXPECT_TRUE(has_problem(load(kLoop + "[controllers.rc]\nkr = 0.1\n"), "controllers.rc.feedback",
+                          "required"));
+  EXPECT_TRUE(has_problem(load(kLoop + "[controllers.rc]\nfeedback = \"nope\"\n"),
+                          "controllers.rc.feedback", "lti controller"));
+  EXPECT_TRUE(has_problem(
+      load(kLoop + "[controllers.rc]\nfeedback = \"base\"\nq_half_order = 4\nq_cutoff_hz = 600\n"),
+      "controllers.rc.q_cutoff_hz", "sample_rate_hz / 2"));
+  EXPECT_TRUE(has_problem(load(kLoop + "[controllers.rc]\nfeedback = \"base\"\nq_half_order = 4\n"),
+                          "controllers.rc.q_half_order", "q_cutoff_hz"));
+  EXPECT_TRUE(has_problem(load(kLoop + "[controllers.rc]\nfeedback = \"base\"\nkr = -1\n"),
+                          "controllers.rc.kr", "> 0"));
+  EXPECT_TRUE(has_problem(load(kLoop + "[controllers.rc]\nfeedback = \"base\"\nKL = 1\n"),
+                          "controllers.rc.KL", "unknown key"));
+  EXPECT_TRUE(has_problem(
+      load(kLoop + "[controllers.afc]\nfeedback = \"base\"\nharmonics = [1, 2]\nmu = [0.1]\n"),
+      "controllers.afc.mu", "one value per harmonic"));
+  EXPECT_TRUE(
+      has_problem(load(kLoop + "[controllers.afc]\nfeedback = \"base\"\nharmonics = [1, 1]\n"),
+                  "controllers.afc.harmonics", "twice"));
+  EXPECT_TRUE(
+      has_problem(load(kLoop + "[controllers.afc]\nfeedback = \"base\"\nharmonics = [60]\n"),
+                  "controllers.afc.harmonics", "Nyquist"));
+  // A learning gain far too large: the check names the controller and the instability.
+  EXPECT_TRUE(has_problem(
+      load(kLoop +
+           "[controllers.rc]\nfeedback = \"base\"\nkr = 1e3\nlead_samples = 0\nq_half_order = 0\n"),
+      "controllers.rc", "unstable"));
+}
+
+TEST(PeerScenario, SweepsRunThemOnTheSingleSimulator) {
+  const sc::LoadResult r = load(kLoop + kPeers);
+  ASSERT_TRUE(r.ok()) << r.problems_text();
+  sc::Scenario s = *r.scenario;
+  const std::string why = sc::batch_refusal(s, sc::simulation_spec(s));
+  EXPECT_NE(why.find("controllers.afc"), std::string::npos) << why;
+}
+
+TEST(Compare, TableOnASmallLoopHasTheColumnsAndSaneNumbers) {
+  // With sensor and input noise (for the waterbed), 24 periods.
+  const sc::LoadResult r = load(
+      kLoop + kPeers + R"(
+[controllers.smlc]
+feedback = "base"
+learn_from = "feedback"
+KL = 245.0
+N = 10
+sp_over_h = 1.5
+)",
+      {"duration_periods=24", "disturbance.input_noise_std_a=0.0002", "sensor.noise_std_um=0.002"});
+  ASSERT_TRUE(r.ok()) << r.problems_text();
+  sc::CompareOptions o;
+  o.timing = false;
+  const sc::CompareResult c = sc::compare(*r.scenario, o);
+  ASSERT_EQ(c.rows.size(), 4u);
+  EXPECT_EQ(c.rows[0].name, "base");
+  EXPECT_EQ(c.rows[0].kind, "baseline");
+  const std::string csv = sc::compare_csv(c);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "controller,kind,status,periods_to_10pct,periods_to_1pct,residual_rms_um,"
+            "steady_rms_um,rpe_pp_um,nrpe_3sigma_um,s_ratio_max,s_ratio_mean,mismatch_0.1pct,"
+            "mismatch_1pct,mismatch_5pct,perturbed,state_bytes");
+  const double base_rpe = *c.rows[0].rpe_pp_um;
+  for (std::size_t i = 1; i < c.rows.size(); ++i) {
+    const sc::CompareRow& x = c.rows[i];
+    SCOPED_TRACE(x.name);
+    EXPECT_EQ(x.status, "ok");
+    ASSERT_TRUE(x.rpe_pp_um);
+    EXPECT_LT(*x.rpe_pp_um, 0.5 * base_rpe);  // every learning controller lowers the RPE
+    ASSERT_TRUE(x.periods_to_10pct);
+    EXPECT_GE(*x.periods_to_10pct, 1);
+    ASSERT_TRUE(x.s_ratio_max && x.s_ratio_mean);
+    EXPECT_GT(*x.s_ratio_mean, 0);
+    EXPECT_GT(x.state_bytes, 0u);
+    ASSERT_EQ(x.mismatch.size(), 3u);
+  }
+  // The baseline against itself.
+  EXPECT_DOUBLE_EQ(*c.rows[0].s_ratio_max, 1.0);
+  // Bytes: deterministic (no timing in the CSV; the JSON's timing block apart).
+  const sc::CompareResult again = sc::compare(*r.scenario, o);
+  EXPECT_EQ(sc::compare_csv(again), csv);
+  auto strip = [](const std::string& j) {
+    nlohmann::ordered_json t = nlohmann::ordered_json::parse(j);
+    t.erase("timing_machine_dependent");
+    return t.dump();
+  };
+  EXPECT_EQ(strip(sc::compare_json(again)), strip(sc::compare_json(c)));
+}
+
+TEST(Compare, RepetitiveWithExactPeriodAndQOneReachesMachinePrecision) {
+  // P = z^-1 under C = 0.5 (T = 0.5 z^-1 / (1 + 0.5 z^-1) from w to -e, |z T| in [2/3, 2] with
+  // phase within 30 deg: Q = 1 admissible), Eq. (23) at 10 Hz, N = 100, noise-free.
+  const sc::LoadResult r = load(R"(name = "q1"
+sample_rate_hz = 1000.0
+duration_periods = 60
+[plant]
+type = "tf"
+num = [1.0]
+den = [1.0, 0.0]
+dt_s = 0.001
+[disturbance]
+f0_hz = 10.0
+[controllers.base]
+type = "lti"
+design = "gain"
+k = 0.5
+[controllers.rc]
+feedback = "base"
+q_half_order = 0
+)");
+  ASSERT_TRUE(r.ok()) << r.problems_text();
+  EXPECT_EQ(named(*r.scenario, "rc").rc.q_half_order, 0);
+  sc::CompareOptions o;
+  o.timing = false;
+  o.mismatch = {};
+  const sc::CompareResult c = sc::compare(*r.scenario, o);
+  ASSERT_EQ(c.rows.size(), 2u);
+  const sc::CompareRow& rc = c.rows[1];
+  ASSERT_TRUE(rc.residual_rms_um && rc.periods_to_1pct);
+  const double first = c.period_rms_um[1].front();
+  // Machine precision: the kernel test's rounding floor is 1.8e-13 of period 1 (test_repetitive).
+  EXPECT_LT(*rc.residual_rms_um, 1e-12 * first);
+  EXPECT_LE(*rc.periods_to_1pct, 12);  // tuned for 0.5 per period: 1 % in about 7
+}
+
+}  // namespace
