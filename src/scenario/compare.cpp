@@ -59,7 +59,9 @@ std::vector<std::string> noise_only_overrides(const Scenario& s) {
   if (!s.runout.harmonic_orders.empty()) {
     o.push_back("runout.harmonic_amplitudes_um=" + zeros_text(s.runout.harmonic_orders.size()));
   }
-  if (!s.runout.table_um.empty()) o.push_back("runout.table_scale=0");
+  if (!s.runout.table_um.empty()) {  // resolved inline in the variant's text
+    o.push_back("runout.table_um=" + zeros_text(s.runout.table_um.size()));
+  }
   return o;
 }
 
@@ -287,6 +289,9 @@ CompareResult compare(const Scenario& s0, const CompareOptions& options) {
   for (double d : options.mismatch) {
     std::vector<std::string> o = noise_free_overrides(s);
     o.push_back("disturbance.f0_hz=" + io::shortest(s.disturbance.f0_hz * (1 + d)));
+    // A table of one value per sector needs whole samples per period: left out off-period (the
+    // runout's harmonics follow f0).
+    if (!s.runout.table_um.empty()) o.push_back("runout.table_um=[]");
     mism.push_back(run_scenario(variant(s, o), ro));
   }
   std::optional<RunOutput> pert;

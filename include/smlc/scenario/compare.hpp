@@ -14,7 +14,8 @@
 ///     amplification of non-repeatable error (the waterbed);
 ///   - mismatch_*: the noise-free run with the disturbance's f0 x (1 + delta), delta = 0.1, 1,
 ///     5 %, every controller keeping its period: the RMS of the last 3 periods / the
-///     baseline's there;
+///     baseline's there (a runout table, one value per sector, is left out: it needs whole
+///     samples per period; the runout's harmonics follow f0);
 ///   - perturbed: the noise-free run on a perturbed plant (vcm: k x 1.25, f1 and f2 x 0.9;
 ///     ieej_v1: another case), the gains kept: the same ratio (null: diverged);
 ///   - state_bytes: the learned state (RC: N + m + 1 values, AFC: 2 per harmonic, SMLC: N
