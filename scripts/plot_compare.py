@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Plot of an `smlc compare` run: each controller's per-period RMS error (the noise-free run)
+"""Plot of an `smlc compare` run: each controller's per-period RMS of the PES (the noise-free run)
 relative to its first period, on a log scale.
 
   plot_compare.py --csv compare_periods.csv --out FILE
@@ -31,7 +31,7 @@ def main():
         ax.plot([p[0] for p in pts], [max(p[1] / first, 1e-17) for p in pts], marker=".", label=n)
     ax.set_yscale("log")
     ax.set_xlabel("period")
-    ax.set_ylabel("period RMS / period 1 (noise-free run)")
+    ax.set_ylabel("PES period RMS / period 1 (noise-free run)")
     ax.axhline(0.1, color="grey", lw=0.6, ls="--")
     ax.axhline(0.01, color="grey", lw=0.6, ls=":")
     ax.set_title("smlc compare: convergence")

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -77,22 +78,92 @@ std::vector<std::string> default_perturbation(const Scenario& s) {
   return {};
 }
 
+// Per-period RMS of the PES (e + the sensor-side signals: what the learning controllers
+// cancel; = e when the run has none), per controller of a run, complete periods only.
+struct PesPeriods {
+  double fs = 0, period = 0;
+  std::vector<std::vector<double>> sum;  // per controller index, per period
+  std::vector<std::vector<std::int64_t>> count;
+  std::vector<std::string> names;
+  void add(const sim::BlockView& v) {
+    const auto c = static_cast<std::size_t>(v.controller);
+    if (c >= sum.size()) {
+      sum.resize(c + 1);
+      count.resize(c + 1);
+    }
+    if (v.first_tick == 0) {  // a rerun of this controller
+      sum[c].clear();
+      count[c].clear();
+    }
+    std::int64_t j = static_cast<std::int64_t>(sum[c].size()) - 1;
+    std::int64_t next = j < 0 ? 0 : sim::period_start_tick(fs, period, j + 1);
+    for (std::size_t i = 0; i < v.pes_um.size(); ++i) {
+      const std::int64_t k = v.first_tick + static_cast<std::int64_t>(i);
+      while (k >= next) {
+        ++j;
+        sum[c].push_back(0.0);
+        count[c].push_back(0);
+        next = sim::period_start_tick(fs, period, j + 1);
+      }
+      sum[c].back() += v.pes_um[i] * v.pes_um[i];
+      ++count[c].back();
+    }
+  }
+  // Period RMS of controller index c (the last period only when complete).
+  [[nodiscard]] std::vector<double> rms(std::size_t c, std::int64_t ticks) const {
+    std::vector<double> out;
+    if (c >= sum.size()) return out;
+    for (std::size_t j = 0; j < sum[c].size(); ++j) {
+      const std::int64_t want =
+          sim::period_start_tick(fs, period, static_cast<std::int64_t>(j) + 1) -
+          sim::period_start_tick(fs, period, static_cast<std::int64_t>(j));
+      if (count[c][j] != want ||
+          sim::period_start_tick(fs, period, static_cast<std::int64_t>(j) + 1) > ticks)
+        break;
+      out.push_back(std::sqrt(sum[c][j] / static_cast<double>(count[c][j])));
+    }
+    return out;
+  }
+};
+
+// A run with the PES per period of every controller, by name.
+struct PesRun {
+  RunOutput out;
+  std::map<std::string, std::vector<double>> pes;  // name -> period RMS of the PES
+};
+
+PesRun run_with_pes(const Scenario& s, const RunOptions& base) {
+  PesPeriods acc;
+  acc.fs = s.sample_rate_hz;
+  acc.period = s.period_s();
+  RunOptions ro = base;
+  ro.on_block = [&acc](const sim::BlockView& v) { acc.add(v); };
+  PesRun r;
+  r.out = run_scenario(s, ro);
+  for (std::size_t i = 0; i < s.controllers.size(); ++i) {
+    r.pes[s.controllers[i].name] = r.out.controllers[i].status == sim::RunStatus::kOk
+                                       ? acc.rms(i, r.out.sim.ticks)
+                                       : std::vector<double>{};
+  }
+  return r;
+}
+
+// The RMS of the PES over the last 3 complete periods.
+std::optional<double> tail_pes(const PesRun& r, const std::string& name) {
+  const auto it = r.pes.find(name);
+  if (it == r.pes.end() || it->second.size() < 3) return std::nullopt;
+  const auto& p = it->second;
+  double sum = 0;
+  for (std::size_t j = p.size() - 3; j < p.size(); ++j) sum += p[j] * p[j];
+  return std::sqrt(sum / 3);
+}
+
 // The outcome of controller `name` in a run (the variants list the controllers in name order).
 const ControllerOutcome& outcome(const RunOutput& r, const std::string& name) {
   for (const ControllerOutcome& o : r.controllers) {
     if (o.name == name) return o;
   }
   throw std::runtime_error("smlc compare: no controller " + name + " in a variant run");
-}
-
-// The RMS over the last 3 complete periods (the disturbance's): a steady figure that needs no
-// exact repeat window (a mismatched period has none within the run).
-std::optional<double> tail_rms(const ControllerOutcome& o) {
-  const auto& p = o.metrics.period_rms_um;
-  if (o.status != sim::RunStatus::kOk || p.size() < 3) return std::nullopt;
-  double sum = 0;
-  for (std::size_t j = p.size() - 3; j < p.size(); ++j) sum += p[j] * p[j];
-  return std::sqrt(sum / 3);
 }
 
 std::optional<double> ratio(const std::optional<double>& a, const std::optional<double>& b) {
@@ -281,24 +352,24 @@ CompareResult compare(const Scenario& s0, const CompareOptions& options) {
   ro.analyze = false;
   ro.psd = false;
   const RunOutput nominal = run_scenario(s, ro);
-  const RunOutput clean = run_scenario(variant(s, noise_free_overrides(s)), ro);
+  const PesRun clean = run_with_pes(variant(s, noise_free_overrides(s)), ro);
   RunOptions with_psd = ro;
   with_psd.psd = true;
   const RunOutput noise = run_scenario(variant(s, noise_only_overrides(s)), with_psd);
-  std::vector<RunOutput> mism;
+  std::vector<PesRun> mism;
   for (double d : options.mismatch) {
     std::vector<std::string> o = noise_free_overrides(s);
     o.push_back("disturbance.f0_hz=" + io::shortest(s.disturbance.f0_hz * (1 + d)));
     // A table of one value per sector needs whole samples per period: left out off-period (the
     // runout's harmonics follow f0).
     if (!s.runout.table_um.empty()) o.push_back("runout.table_um=[]");
-    mism.push_back(run_scenario(variant(s, o), ro));
+    mism.push_back(run_with_pes(variant(s, o), ro));
   }
-  std::optional<RunOutput> pert;
+  std::optional<PesRun> pert;
   if (!out.perturb.empty()) {
     std::vector<std::string> o = noise_free_overrides(s);
     o.insert(o.end(), out.perturb.begin(), out.perturb.end());
-    pert = run_scenario(variant(s, o), ro);
+    pert = run_with_pes(variant(s, o), ro);
   }
   const sim::SimulationSpec spec = simulation_spec(s);
   for (std::size_t i = 0; i < s.controllers.size(); ++i) {
@@ -308,15 +379,15 @@ CompareResult compare(const Scenario& s0, const CompareOptions& options) {
     row.kind = kind_of(c);
     row.tuning = tuning_text(c);
     const ControllerOutcome& on = outcome(nominal, c.name);
-    const ControllerOutcome& oc = outcome(clean, c.name);
+    const ControllerOutcome& oc = outcome(clean.out, c.name);
     row.status = to_string(on.status);
-    const auto& pr = oc.metrics.period_rms_um;
+    const std::vector<double>& pr = clean.pes.at(c.name);
     if (!pr.empty() && oc.status == sim::RunStatus::kOk) {
       row.periods_to_10pct = analysis::periods_below(pr, 0.1 * pr.front());
       row.periods_to_1pct = analysis::periods_below(pr, 0.01 * pr.front());
     }
     out.period_rms_um.push_back(pr);
-    row.residual_rms_um = tail_rms(oc);
+    row.residual_rms_um = tail_pes(clean, c.name);
     row.steady_rms_um = on.metrics.steady_rms_um;
     if (on.metrics.repeatable) {
       row.rpe_pp_um = on.metrics.repeatable->rpe_pp;
@@ -329,12 +400,10 @@ CompareResult compare(const Scenario& s0, const CompareOptions& options) {
         waterbed(outcome(noise, c.name).psd, outcome(noise, baseline).psd, s.disturbance.f0_hz);
     row.s_ratio_max = mx;
     row.s_ratio_mean = mean;
-    for (const RunOutput& m : mism) {
-      row.mismatch.push_back(ratio(tail_rms(outcome(m, c.name)), tail_rms(outcome(m, baseline))));
+    for (const PesRun& m : mism) {
+      row.mismatch.push_back(ratio(tail_pes(m, c.name), tail_pes(m, baseline)));
     }
-    if (pert) {
-      row.perturbed = ratio(tail_rms(outcome(*pert, c.name)), tail_rms(outcome(*pert, baseline)));
-    }
+    if (pert) row.perturbed = ratio(tail_pes(*pert, c.name), tail_pes(*pert, baseline));
     const auto [ns, bytes] = cost(spec.controllers[i], 1.0 / s.sample_rate_hz, s.plant.substeps,
                                   options.timing, std::max<std::int64_t>(options.timing_steps, 1));
     row.ns_per_step = ns;
@@ -393,8 +462,9 @@ std::string compare_table(const CompareResult& r) {
   }
   o << "tuning:";
   for (const CompareRow& x : r.rows) o << "\n  " << x.name << ": " << x.tuning;
-  o << "\np10%, p1%: periods to 10 %, 1 % of period 1's RMS and resid: RMS of the last 3 "
-       "periods, noise-free; RPEpp, NRPE3s: with the scenario's noise; S/Sb: |S|/|S_baseline| "
+  o << "\np10%, p1%: periods to 10 %, 1 % of period 1's PES RMS and resid: PES RMS of the "
+       "last 3 periods, noise-free; RPEpp, NRPE3s: with the scenario's noise; S/Sb: "
+       "|S|/|S_baseline| "
        "between harmonics (noise-only run); T+d%: resid / the baseline's with the disturbance "
        "frequency off by d %; perturbed: the same on ";
   std::string p;

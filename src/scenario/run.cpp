@@ -361,6 +361,7 @@ RunOutput run_scenario(const Scenario& s, const RunOptions& options) {
     }
     a.add(v.e_um, v.u_a);
     if (split) rep[c].add(v.pes_um);
+    if (options.on_block) options.on_block(v);
   };
   for (sim::ControllerSpec& c : spec.controllers) {
     const std::string name = c.name;

@@ -4,8 +4,10 @@
 /// named) is run with its own tuning (the scenario's gains; rc*, afc* tuned by their own
 /// analysis when not given) and measured by the same rules:
 ///   - periods_to_10pct / 1pct: the noise-free run (every noise source set to 0): the 1-based
-///     period from which the period RMS stays below 10 % / 1 % of period 1's;
-///   - residual_rms_um: that run's RMS over its last 3 periods (the deterministic residual);
+///     period from which the period RMS of the PES (e plus the sensor-side runout: what the
+///     learning cancels; e itself without sensor-side signals) stays below 10 % / 1 % of
+///     period 1's;
+///   - residual_rms_um: that run's PES RMS over its last 3 periods (the deterministic residual);
 ///   - rpe_pp_um, nrpe_3sigma_um: the scenario as given (noise included), the repeatable /
 ///     non-repeatable split of the PES (DESIGN.md section 7);
 ///   - s_ratio_max / s_ratio_mean: the noise-only run (every disturbance and runout amplitude

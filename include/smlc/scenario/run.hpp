@@ -54,6 +54,9 @@ using ControllerOutcome = analysis::ControllerOutcome;
 struct RunOptions {
   bool analyze = true;  ///< predict convergence of the learning controllers
   bool psd = true;      ///< compute the spectra
+  /// Optional: also called with every block the simulator streams (smlc compare's PES per
+  /// period); a controller's blocks restart at tick 0 when it is run again.
+  std::function<void(const sim::BlockView&)> on_block;
   /// Optional (learned-state files): called with each learning controller's name and the
   /// initialised controller before its first tick, and after its last tick.
   std::function<void(const std::string&, LearningController&)> on_learning_start;
