@@ -1,8 +1,9 @@
 // Real-time properties of the kernel (STYLE.md, issue 3): step() is noexcept and allocation-free
-// over 1e5 steps, whatever N, for the SMLC (table and closed form, every option), the PD/PID and
-// the LTI stepper. Allocations are counted by interposing malloc and friends (Eigen allocates
-// with malloc, operator new ends in malloc too); in the sanitizer build, which owns malloc, by
-// the sanitizer's allocation hooks instead.
+// over 1e5 steps, whatever N, for the SMLC (table and closed form, every option), the PD/PID,
+// the LTI stepper, and the peers (repetitive controller, AFC) alone and on an LTI chain.
+// Allocations are counted by interposing malloc and friends (Eigen allocates with malloc, operator
+// new ends in malloc too); in the sanitizer build, which owns malloc, by the sanitizer's allocation
+// hooks instead.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -15,6 +16,7 @@
 
 #include "smlc/kernel/lti_controller.hpp"
 #include "smlc/kernel/lti_stepper.hpp"
+#include "smlc/kernel/peer_plugin.hpp"
 #include "smlc/kernel/pid.hpp"
 #include "smlc/kernel/repetitive.hpp"
 #include "smlc/kernel/smlc.hpp"
@@ -318,6 +320,73 @@ TEST(RealTime, LearningPluginNoAllocation) {
     EXPECT_EQ(n, 0);
     EXPECT_TRUE(std::isfinite(sink));
   }
+}
+
+// The peers on an LTI chain (kernel/peer_plugin.hpp, the rc*/afc* scenario controllers): the
+// repetitive controller and the AFC on the PID + notches chain at two substeps, at both injection
+// points, through non-finite samples and a reset midway; the AFC alone too.
+using RcPeer = smlc::PeerPlugin<smlc::RepetitiveController<double>>;
+using AfcPeerD = smlc::PeerPlugin<smlc::AdaptiveFeedforwardController<double>>;
+static_assert(noexcept(std::declval<RcPeer&>().step(0.0)));
+static_assert(noexcept(std::declval<RcPeer&>().step_substep(1)));
+static_assert(noexcept(std::declval<RcPeer&>().reset()));
+static_assert(noexcept(std::declval<AfcPeerD&>().step(0.0)));
+static_assert(noexcept(std::declval<AfcPeerD&>().step_substep(1)));
+static_assert(noexcept(std::declval<AfcPeerD&>().reset()));
+static_assert(noexcept(std::declval<smlc::AdaptiveFeedforwardController<double>&>().step(0.0)));
+
+smlc::AfcConfig afc_config() {
+  smlc::AfcConfig a;
+  a.period_s = 1.0 / 60.0;
+  const std::array<int, 4> orders{0, 1, 2, 5};
+  a.count = static_cast<int>(orders.size());
+  for (std::size_t i = 0; i < orders.size(); ++i) {
+    a.harmonics[i] = {.order = orders[i],
+                      .mu = 1e-3 * static_cast<double>(i + 1),
+                      .phase_rad = 0.3 * static_cast<double>(i)};
+  }
+  return a;
+}
+
+template <typename Peer, typename Config>
+void run_peer(const Config& cfg) {
+  for (const auto where :
+       {smlc::InjectionPoint::kPlantInput, smlc::InjectionPoint::kBeforeFilters}) {
+    Peer p;
+    ASSERT_EQ(p.init(cfg, kDt, pid_and_notches(), 2, where), smlc::InitStatus::kOk);
+    double sink = 0;
+    const long n = allocations_during([&] {
+      for (int k = 0; k < kSteps; ++k) {
+        if (k == kSteps / 2) p.reset();
+        const smlc::StepResult<double> r = p.step(error_at(k));
+        sink += r.u + r.w;
+        sink += p.step_substep(1);
+      }
+    });
+    EXPECT_EQ(n, 0) << "injection block " << p.injection_block();
+    EXPECT_TRUE(std::isfinite(sink));
+  }
+}
+
+TEST(RealTime, RepetitivePeerOnLtiChainNoAllocation) {
+  run_peer<RcPeer>(smlc::RepetitiveConfig{.period_s = 1.0 / 60.0,
+                                          .kr = 0.5,
+                                          .lead_samples = 5,
+                                          .q_half_order = 16,
+                                          .q_cutoff_hz = 3000.0});
+}
+
+TEST(RealTime, AfcPeerOnLtiChainNoAllocation) { run_peer<AfcPeerD>(afc_config()); }
+
+TEST(RealTime, AfcNoAllocation) {
+  smlc::AdaptiveFeedforwardController<double> c;
+  ASSERT_EQ(c.init(afc_config(), kDt), smlc::InitStatus::kOk);
+  double sink = 0;
+  const long n = allocations_during([&] {
+    for (int k = 0; k < kSteps; ++k) sink += c.step(error_at(k)).w;
+  });
+  EXPECT_EQ(n, 0);
+  EXPECT_TRUE(std::isfinite(sink));
 }
 
 }  // namespace
