@@ -128,6 +128,10 @@ std::string summary_json(const analysis::RunResults& run) {
         mj["convergence_factor_basis"] = "predicted per period, Q = 0 unquantised linearisation";
         mj["phase_limit_hz"] = finite_or_null(c.convergence->frequency.phase_limit_hz);
         mj["convergence_verdict"] = analysis::to_string(c.convergence->verdict);
+      } else if (c.peer_factor) {
+        mj["convergence_factor"] = finite_or_null(*c.peer_factor);
+        mj["convergence_factor_basis"] = c.peer_factor_basis;
+        mj["phase_limit_hz"] = nullptr;
       } else {
         mj["convergence_factor"] = nullptr;
         mj["phase_limit_hz"] = nullptr;

@@ -62,6 +62,53 @@ std::vector<int> peer_default_harmonics(const Scenario& s) {
   return {orders.begin(), orders.end()};
 }
 
+std::vector<double> peer_learned_hz(const Scenario& s, const ControllerConfig& c) {
+  const double fs = s.sample_rate_hz;
+  const std::int64_t n = repetitive_period_samples(c.rc.period_s, 1.0 / fs);
+  std::vector<double> learn;
+  for (int h : peer_default_harmonics(s)) {
+    const double f = h * fs / static_cast<double>(n);
+    if (f < fs / 2) learn.push_back(f);
+  }
+  if (learn.empty()) learn.push_back(fs / static_cast<double>(n));
+  return learn;
+}
+
+PeerPrediction predict_peer(const Scenario& s, const ControllerConfig& c) {
+  if (!c.is_peer()) throw std::invalid_argument("controllers." + c.name + " is not a peer");
+  const double fs = s.sample_rate_hz;
+  const StateSpace g = peer_map(s, c);
+  PeerPrediction p;
+  if (c.peer == "rc") {
+    const StateSpace t_map(g.A(), g.B(), -g.C(), -g.D(), g.dt());  // w -> e is -T
+    const std::vector<double> learn = peer_learned_hz(s, c);
+    const double harmonic =
+        fs / static_cast<double>(repetitive_period_samples(c.rc.period_s, 1.0 / fs));
+    int top = 0;
+    for (double f : learn) top = std::max(top, static_cast<int>(std::lround(f / harmonic)));
+    const analysis::RepetitiveCheck chk = analysis::check_repetitive(c.rc, fs, t_map, top);
+    for (double f : learn) {
+      const auto h = static_cast<std::size_t>(std::lround(f / harmonic));
+      p.harmonic_hz.push_back(chk.harmonic_hz[h]);
+      p.harmonic_factor.push_back(chk.harmonic_factor[h]);
+    }
+    p.stable = chk.stable;
+    p.basis =
+        "predicted per period: max |Q (1 - k_r z^k T)| at the learned harmonics "
+        "(check_repetitive)";
+  } else {
+    const analysis::AfcPrediction a = analysis::predict_afc(c.afc, fs, g);
+    p.harmonic_hz = a.harmonic_hz;
+    p.harmonic_factor = a.factor_per_period;
+    p.stable = a.stable;
+    p.basis =
+        "predicted per period: max |p_h|^(fs T) over the harmonics, p_h the closed-loop "
+        "pole nearest e^{j omega_h} (predict_afc)";
+  }
+  for (double f : p.harmonic_factor) p.factor_per_period = std::max(p.factor_per_period, f);
+  return p;
+}
+
 namespace detail {
 
 bool is_peer_name(std::string_view name) {
@@ -247,13 +294,7 @@ void resolve_peers(LoaderAccess& L, Scenario& s, bool check_stability) {
       const bool tune_q = r.q_half_order == kTuned;
       const bool tune_lead = r.lead_samples == kTuned;
       const bool tune_kr = std::isnan(r.kr);
-      const std::int64_t n = repetitive_period_samples(r.period_s, 1.0 / fs);
-      std::vector<double> learn;
-      for (int h : peer_default_harmonics(s)) {
-        const double f = h * fs / static_cast<double>(n);
-        if (f < fs / 2) learn.push_back(f);
-      }
-      if (learn.empty()) learn.push_back(fs / static_cast<double>(n));
+      const std::vector<double> learn = peer_learned_hz(s, c);
       const StateSpace t_map(g.A(), g.B(), -g.C(), -g.D(), g.dt());  // w -> e is -T
       if (tune_q || tune_lead || tune_kr) {
         RepetitiveConfig base = r;

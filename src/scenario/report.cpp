@@ -35,6 +35,7 @@ std::string headline_table(const RunOutput& run) {
     if (c.convergence && std::isfinite(c.convergence->exact.factor_per_period)) {
       factor = c.convergence->exact.factor_per_period;
     }
+    if (c.peer_factor && std::isfinite(*c.peer_factor)) factor = c.peer_factor;
     std::string status = to_string(c.status);
     if (c.diverged_at_s) {
       char at[64];

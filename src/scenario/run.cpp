@@ -260,7 +260,7 @@ void predict_convergence(const Scenario& s, std::vector<ControllerOutcome>& out,
                          std::vector<std::string>& warnings,
                          const std::function<void(const std::string&)>& progress) {
   for (const ControllerConfig& c : s.controllers) {
-    if (!c.learning || c.is_peer()) continue;  // the peers' analysis: analysis/repetitive, afc
+    if (!c.learning) continue;
     ControllerOutcome* o = nullptr;
     for (auto& x : out) {
       if (x.name == c.name) o = &x;
@@ -270,6 +270,18 @@ void predict_convergence(const Scenario& s, std::vector<ControllerOutcome>& out,
       o = &out.back();
       o->name = c.name;
       o->learning = true;
+    }
+    if (c.is_peer()) {  // their own analysis: analysis/repetitive, analysis/afc
+      try {
+        const PeerPrediction p = predict_peer(s, c);
+        o->peer_factor = p.factor_per_period;
+        o->peer_factor_basis = p.basis;
+      } catch (const std::exception& e) {
+        o->convergence_error = e.what();
+        warnings.push_back("controllers." + c.name +
+                           ": convergence analysis not available: " + e.what());
+      }
+      continue;
     }
     try {
       analysis::ConvergenceInputs in = convergence_inputs(s, c);

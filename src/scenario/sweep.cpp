@@ -310,6 +310,7 @@ SweepResult run_sweep(const std::string& file, const std::vector<std::string>& s
       }
       std::optional<double> factor;
       if (c.convergence) factor = c.convergence->exact.factor_per_period;
+      if (c.peer_factor) factor = c.peer_factor;
       row.cells.insert(row.cells.end(), {cell(m.steady_rms_um), cell(m.peak_to_peak_um), cell(f0),
                                          icell(m.periods_to_10pct), icell(m.periods_to_1pct),
                                          cell(m.u_rms_a), to_string(c.status), cell(factor)});

@@ -10,6 +10,7 @@
 #include <numbers>
 #include <vector>
 
+#include "period_bin.hpp"
 #include "smlc/analysis/afc.hpp"
 #include "smlc/analysis/loop_response.hpp"
 #include "smlc/kernel/afc.hpp"
@@ -58,14 +59,7 @@ struct Loop {
   }
 };
 
-std::complex<double> bin(const std::vector<double>& e, std::int64_t n, int j, int h) {
-  std::complex<double> s = 0;
-  for (std::int64_t i = 0; i < n; ++i) {
-    s += e[static_cast<std::size_t>(j * n + i)] *
-         std::polar(1.0, -2 * std::numbers::pi * h * static_cast<double>(i) / n);
-  }
-  return s / static_cast<double>(n);
-}
+using test::period_bin;
 
 TEST(Afc, EachSelectedHarmonicFallsAtItsPredictedRateOnTwoLoops) {
   for (const double fs : {100e3, 20e3}) {
@@ -82,7 +76,7 @@ TEST(Afc, EachSelectedHarmonicFallsAtItsPredictedRateOnTwoLoops) {
     for (int i = 0; i < 3; ++i) {
       const int h = orders[i];
       const double ratio =
-          std::pow(std::abs(bin(e, n, 13, h)) / std::abs(bin(e, n, 5, h)), 1.0 / 8.0);
+          std::pow(std::abs(period_bin(e, n, 13, h)) / std::abs(period_bin(e, n, 5, h)), 1.0 / 8.0);
       std::printf("fs %g: harmonic %d: predicted %.5f simulated %.5f\n", fs, h,
                   pred.factor_per_period[static_cast<std::size_t>(i)], ratio);
       // The bin also sees the other harmonics' decaying modes (not periodic, so they leak into
@@ -91,7 +85,7 @@ TEST(Afc, EachSelectedHarmonicFallsAtItsPredictedRateOnTwoLoops) {
           << "fs " << fs << " harmonic " << h;
     }
     // The third harmonic is not selected: it stays (its steady share under the loop).
-    EXPECT_GT(std::abs(bin(e, n, 13, 3)), 0.5 * std::abs(bin(e, n, 1, 3)));
+    EXPECT_GT(std::abs(period_bin(e, n, 13, 3)), 0.5 * std::abs(period_bin(e, n, 1, 3)));
   }
 }
 

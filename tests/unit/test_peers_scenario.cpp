@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "period_bin.hpp"
+#include "smlc/io/results.hpp"
 #include "smlc/scenario/compare.hpp"
 #include "smlc/scenario/run.hpp"
 #include "smlc/scenario/scenario.hpp"
@@ -99,6 +101,81 @@ TEST(PeerScenario, TunedByTheirOwnAnalysisAndLearn) {
   // baseline (measured 9.6e-4).
   EXPECT_LT(metric("afc"), 1e-8 * base);
   EXPECT_LT(metric("rc"), 2e-3 * base);
+}
+
+// P = z^-1 under C = 0.5 (the loop of Compare.RepetitiveWithExactPeriodAndQOneReachesMachine-
+// Precision below), Eq. (23) at 10 Hz, noise-free: the RC's rates are clean there (no slow loop
+// dynamics); on the VCM loop the transient's content between the harmonics, where |lambda| is
+// nearer 1, leaks into the slowest harmonic's bin (its rate drifts from 0.69 to 0.89 with the
+// window: section 2 of docs/controllers.md).
+const std::string kDelayLoop = R"(name = "delay"
+sample_rate_hz = 1000.0
+duration_periods = 24
+[plant]
+type = "tf"
+num = [1.0]
+den = [1.0, 0.0]
+dt_s = 0.001
+[disturbance]
+f0_hz = 10.0
+[record]
+signals = ["e"]
+[controllers.base]
+type = "lti"
+design = "gain"
+k = 0.5
+[controllers.rc]
+feedback = "base"
+)";
+
+TEST(PeerScenario, SummaryFactorIsTheirOwnAnalysisAndMatchesTheSimulatedDecay) {
+  // Each peer tuned for 0.5 per period: the AFC on the 1 kHz VCM loop above (the bias and
+  // harmonics 1, 2, 4), the RC on the delay loop; 24 periods of n = 100 samples.
+  for (const std::string& text : {kLoop + kPeers, kDelayLoop}) {
+    const sc::LoadResult r = load(text, {"duration_periods=24"});
+    ASSERT_TRUE(r.ok()) << r.problems_text();
+    const sc::Scenario& s = *r.scenario;
+    sc::RunOptions ro;
+    ro.psd = false;
+    const sc::RunOutput out = sc::run_scenario(s, ro);
+    const auto summary = nlohmann::json::parse(smlc::io::summary_json(out));
+    const std::int64_t n = 100;
+    for (std::size_t i = 0; i < s.controllers.size(); ++i) {
+      const sc::ControllerConfig& c = s.controllers[i];
+      if (!c.is_peer()) continue;
+      SCOPED_TRACE(s.name + " " + c.name);
+      const sc::PeerPrediction p = sc::predict_peer(s, c);
+      ASSERT_TRUE(p.stable);
+      const auto& m = summary["controllers"][c.name]["metrics"];
+      ASSERT_TRUE(m["convergence_factor"].is_number());
+      EXPECT_EQ(m["convergence_factor"].get<double>(), p.factor_per_period);
+      EXPECT_EQ(m["convergence_factor_basis"].get<std::string>(), p.basis);
+      // Each learned harmonic's simulated rate: its Fourier bin per period, b_j, tends to its
+      // steady value geometrically (an RC's Q-filter leaves a nonzero one), so the change from
+      // one period to the next, d_j = b_{j+1} - b_j, falls by the rate itself:
+      // (|d_16| / |d_4|)^(1/12), periods 0-based, after the loop's start-up.
+      const std::vector<double>& e = out.sim.controllers[i].trace.e_um;
+      ASSERT_GE(e.size(), static_cast<std::size_t>(24 * n));
+      const auto change = [&](int j, int h) {
+        return std::abs(smlc::test::period_bin(e, n, j + 1, h) -
+                        smlc::test::period_bin(e, n, j, h));
+      };
+      for (std::size_t k = 0; k < p.harmonic_hz.size(); ++k) {
+        const int h = static_cast<int>(std::lround(p.harmonic_hz[k] / s.disturbance.f0_hz));
+        const double rate = std::pow(change(16, h) / change(4, h), 1.0 / 12.0);
+        std::printf("%s %s harmonic %d: predicted %.4f simulated %.4f\n", s.name.c_str(),
+                    c.name.c_str(), h, p.harmonic_factor[k], rate);
+        // Asserted: on the delay loop every harmonic (measured within 2.2 %); the AFC's
+        // slowest, the summary's factor (1.9 %): a faster harmonic's bin also collects the
+        // slower ones' decaying modes (not periodic while they decay), as the kernel test
+        // says (test_afc.cpp; the bias read 0.37 against 0.20). The RC on the VCM loop: printed.
+        const bool slowest = p.harmonic_factor[k] == p.factor_per_period;
+        if (s.name == "delay" || (c.name == "afc" && slowest)) {
+          EXPECT_NEAR(rate / p.harmonic_factor[k], 1.0, 0.03) << "harmonic " << h;
+        }
+      }
+    }
+  }
 }
 
 TEST(PeerScenario, ResolvedConfigurationRerunsToTheSameBytes) {

@@ -24,6 +24,10 @@ struct ControllerOutcome {
   ControllerMetrics metrics;
   std::optional<ConvergenceReport> convergence;  ///< learning controllers, analyzed
   std::optional<std::string> convergence_error;  ///< why the analysis failed
+  /// The peers (rc*, afc*), analyzed: their own analysis's predicted factor per period
+  /// (scenario::predict_peer) and what it is.
+  std::optional<double> peer_factor;
+  std::string peer_factor_basis;
   Psd psd;  ///< Welch PSD of e over the averaging window (empty if none), um^2/Hz
 };
 

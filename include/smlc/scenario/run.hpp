@@ -82,7 +82,8 @@ struct RunOutput {
 };
 
 /// The prediction alone (for warnings before a run and `smlc analyze`): one outcome per
-/// learning controller with `convergence` set, and warnings for predicted divergence and for
+/// learning controller with `convergence` set (the peers rc*, afc*: `peer_factor`, from
+/// predict_peer), and warnings for predicted divergence and for
 /// an analysis that gives no verdict. `progress` (optional) receives the analysis' progress
 /// lines, each prefixed with "controllers.NAME: ".
 void predict_convergence(const Scenario& s, std::vector<ControllerOutcome>& out,

@@ -334,6 +334,22 @@ struct DiscreteBlock {
 /// The harmonics a peer learns by default: the disturbance's and the runout's orders with a
 /// nonzero amplitude, and 0 with a bias, sorted.
 [[nodiscard]] std::vector<int> peer_default_harmonics(const Scenario& s);
+/// The frequencies an rc* peer is tuned and rated at: the default harmonics' orders h at
+/// h / (N dt) below Nyquist (N = round(T fs), the RC's memory), or 1 / (N dt) when there is none.
+[[nodiscard]] std::vector<double> peer_learned_hz(const Scenario& s, const ControllerConfig& c);
+
+/// A peer's predicted convergence, from its own analysis on peer_map: rc*:
+/// analysis::check_repetitive, |lambda| at peer_learned_hz; afc*: analysis::predict_afc,
+/// |p_h|^(fs T) at its harmonics. `factor_per_period` is the slowest (largest) of them.
+struct PeerPrediction {
+  double factor_per_period = 0;
+  std::vector<double> harmonic_hz;      ///< where each rate applies
+  std::vector<double> harmonic_factor;  ///< the predicted rate per period there
+  bool stable = false;                  ///< RC: check_repetitive; AFC: every pole inside
+  std::string basis;                    ///< what the factor is (summary.json's wording)
+};
+/// Throws std::invalid_argument (the loop cannot be built, or the analysis refuses it).
+[[nodiscard]] PeerPrediction predict_peer(const Scenario& s, const ControllerConfig& c);
 
 /// Keys with a numeric value for sweeps: reads a key's value (nullopt when not numeric or not
 /// set) so that a sweep can name it in its table.
