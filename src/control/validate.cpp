@@ -295,7 +295,8 @@ std::vector<Problem> find_problems(const RepetitiveConfig& c, double sample_time
       !(std::isfinite(c.q_cutoff_hz) && c.q_cutoff_hz > 0 && c.q_cutoff_hz < 0.5 / sample_time_s)) {
     col.add("q_cutoff_hz", format_value(c.q_cutoff_hz),
             "must be a finite number in (0, " + format_value(0.5 / sample_time_s) +
-                ") Hz (the Q-filter's cut-off, below the Nyquist frequency 1/(2 dt))");
+                ") Hz: the Q-filter's cut-off, below the Nyquist frequency 1/(2 dt) (the sample "
+                "rate / 2)");
   }
   if (c.max_samples < 1) {
     col.add("max_samples", std::to_string(c.max_samples), "must be an integer >= 1");
@@ -305,7 +306,9 @@ std::vector<Problem> find_problems(const RepetitiveConfig& c, double sample_time
     const double need = c.q_half_order + c.lead_samples + 1.0;
     if (!(n >= need)) {
       col.add("period_s", format_value(c.period_s),
-              "gives N = round(T/dt) = " + format_value(n) + " samples: must be >= m + k + 1 = " +
+              "gives N = round(T/dt) = " + format_value(n) +
+                  " samples: the memory of one period needs N >= q_half_order + lead_samples + "
+                  "1, m + k + 1 = " +
                   format_value(need) + " (the Q-filter's and the lead's reach)");
     } else if (c.max_samples >= 1 && !(n <= static_cast<double>(c.max_samples))) {
       col.add("period_s", format_value(c.period_s),
@@ -326,7 +329,8 @@ std::vector<Problem> find_problems(const AfcConfig& c, double sample_time_s,
   const bool t_ok = col.positive("period_s", c.period_s, "s", "T, the period of the harmonics");
   if (c.count < 1 || c.count > kMaxAfcHarmonics) {
     col.add("harmonics", std::to_string(c.count),
-            "must hold 1.." + std::to_string(kMaxAfcHarmonics) + " harmonics");
+            "holds " + std::to_string(c.count) + " harmonics: must hold 1.." +
+                std::to_string(kMaxAfcHarmonics));
   }
   const int count = std::clamp(c.count, 0, kMaxAfcHarmonics);
   for (int i = 0; i < count; ++i) {
@@ -336,15 +340,17 @@ std::vector<Problem> find_problems(const AfcConfig& c, double sample_time_s,
       col.add((pre + "order").c_str(), std::to_string(h.order),
               "must be an integer >= 0 (the harmonic n / T; 0 = the bias)");
     } else if (dt_ok && t_ok && !(2.0 * h.order * sample_time_s < c.period_s)) {
-      col.add(
-          (pre + "order").c_str(), std::to_string(h.order),
-          "is at or above the Nyquist frequency: n / T = " + format_value(h.order / c.period_s) +
-              " Hz, must be < 1/(2 dt) = " + format_value(0.5 / sample_time_s) + " Hz");
+      col.add((pre + "order").c_str(), std::to_string(h.order),
+              "harmonic " + std::to_string(h.order) +
+                  " / T = " + format_value(h.order / c.period_s) +
+                  " Hz must be below the Nyquist frequency 1/(2 dt) = " +
+                  format_value(0.5 / sample_time_s) + " Hz");
     }
     for (int j = 0; j < i; ++j) {
       if (c.harmonics[static_cast<std::size_t>(j)].order == h.order) {
         col.add((pre + "order").c_str(), std::to_string(h.order),
-                "repeats harmonics[" + std::to_string(j) + "].order: orders must be distinct");
+                "order " + std::to_string(h.order) + " is listed twice (harmonics[" +
+                    std::to_string(j) + "].order too): orders must be distinct");
         break;
       }
     }

@@ -4,11 +4,13 @@
 // its gains tuned by its own analysis when they are not given.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include "detail.hpp"
 #include "smlc/analysis/afc.hpp"
 #include "smlc/analysis/repetitive.hpp"
+#include "smlc/control/validate_peers.hpp"
 #include "smlc/scenario/keys.hpp"
 
 namespace smlc::scenario {
@@ -194,23 +196,23 @@ void read_peer_controller(LoaderAccess& L, ControllerConfig& c, const Scenario& 
       L.add(pre + "q_cutoff_hz", shown(L, pre + "q_cutoff_hz"),
             "not used with q_half_order = 0 (Q = 1); leave it out");
     }
-    if (fc_given && !(r.q_cutoff_hz < fs / 2)) {
-      L.add(pre + "q_cutoff_hz", shown(L, pre + "q_cutoff_hz"),
-            "must be below sample_rate_hz / 2 = " + format_value(fs / 2) + " Hz");
+    // The block's own rules (control/validate_peers.hpp's find_problems, as the Python
+    // bindings use them) on what is given; a gain left to tune at its least reach (k = m = 0,
+    // k_r = 0). A missing cut-off with m > 0 is reported above.
+    RepetitiveConfig probe = r;
+    if (std::isnan(probe.kr)) probe.kr = 0;
+    if (probe.lead_samples == kTuned) probe.lead_samples = 0;
+    if (probe.q_half_order == kTuned) probe.q_half_order = 0;
+    bool period_reported = false;
+    for (const Problem& p : find_problems(probe, 1.0 / fs)) {
+      if (p.key == "sample_time_s") continue;  // sample_rate_hz: the loader's own rule
+      if (p.key == "q_cutoff_hz" && !fc_given) continue;
+      const std::string v = shown(L, pre + p.key);
+      L.add(pre + p.key, v.empty() ? p.value : v, p.message, p.severity);
+      period_reported = period_reported || p.key == "period_s";
     }
     const double n = std::round(period * fs);
-    const double reach = std::max(r.q_half_order, 0) + std::max(r.lead_samples, 0) + 1.0;
-    if (!(n >= reach)) {
-      L.add(pre + "period_s", format_value(period),
-            "is " + format_value(n) + " samples at " + format_value(fs) +
-                " Hz: the memory of one period needs N = round(T fs) >= q_half_order + "
-                "lead_samples + 1 = " +
-                format_value(reach));
-    } else if (n > static_cast<double>(RepetitiveConfig{}.max_samples)) {
-      L.add(pre + "period_s", format_value(period),
-            "is " + format_value(n) + " samples: at most " +
-                std::to_string(RepetitiveConfig{}.max_samples) + " samples of memory");
-    } else if (std::abs(period * fs - n) > 1e-9 * n) {
+    if (!period_reported && std::abs(period * fs - n) > 1e-9 * n) {
       L.add(pre + "period_s", format_value(period),
             "is " + format_value(period * fs) + " samples at " + format_value(fs) +
                 " Hz: the memory holds N = " + format_value(n) +
@@ -232,35 +234,14 @@ void read_peer_controller(LoaderAccess& L, ControllerConfig& c, const Scenario& 
   const std::string hkey = pre + "harmonics";
   const std::string htext =
       hv ? detail::value_text(*hv) : detail::value_text(nlohmann::json(orders));
-  if (orders.empty() && !L.given(hkey)) {
+  const bool none_by_default = orders.empty() && !L.given(hkey);
+  if (none_by_default) {
     L.add(hkey, "[]",
           "the disturbance has no harmonic to cancel: give harmonics (orders n of n/T)");
-  } else if (orders.empty() && hv) {
-    L.add(hkey, htext, "must list at least one harmonic order");
   }
-  if (orders.size() > static_cast<std::size_t>(kMaxAfcHarmonics)) {
-    L.add(hkey, htext,
-          "has " + std::to_string(orders.size()) + " harmonics: at most " +
-              std::to_string(kMaxAfcHarmonics));
-    orders.resize(kMaxAfcHarmonics);
-  }
-  for (std::size_t i = 0; i < orders.size(); ++i) {
-    if (std::count(orders.begin(), orders.begin() + static_cast<std::ptrdiff_t>(i), orders[i])) {
-      L.add(hkey, htext, "order " + std::to_string(orders[i]) + " is listed twice");
-    }
-    if (!(orders[i] / period < fs / 2)) {
-      L.add(hkey, htext,
-            "harmonic " + std::to_string(orders[i]) + " / T = " + format_value(orders[i] / period) +
-                " Hz must be below the Nyquist frequency sample_rate_hz / 2 = " +
-                format_value(fs / 2) + " Hz");
-    }
-  }
-  a.count = static_cast<int>(orders.size());
-  for (std::size_t i = 0; i < orders.size(); ++i) {
-    a.harmonics[i].order = orders[i];
-    a.harmonics[i].mu = std::nan("");
-    a.harmonics[i].phase_rad = std::nan("");
-  }
+  // mu and phase_rad: one per harmonic; a value not given (NaN) is tuned by resolve_peers.
+  std::vector<double> mu(orders.size(), std::nan("")), phase(orders.size(), std::nan(""));
+  bool mu_given = false, phase_given = false;
   for (const char* leaf : {"mu", "phase_rad"}) {
     const nlohmann::json* v = usable(leaf);
     if (!v) continue;
@@ -271,8 +252,40 @@ void read_peer_controller(LoaderAccess& L, ControllerConfig& c, const Scenario& 
                 ")");
       continue;
     }
-    for (std::size_t i = 0; i < orders.size(); ++i) {
-      (std::string(leaf) == "mu" ? a.harmonics[i].mu : a.harmonics[i].phase_rad) = vals[i];
+    (std::string(leaf) == "mu" ? mu : phase) = vals;
+    (std::string(leaf) == "mu" ? mu_given : phase_given) = true;
+  }
+  // The block's own rules (control/validate_peers.hpp's find_problems: at most
+  // kMaxAfcHarmonics, orders distinct and below Nyquist, mu and phase finite), each reported at
+  // the scenario key that holds it (harmonics[i].order -> harmonics, .mu -> mu, .phase_rad ->
+  // phase_rad) with that key's value; a gain left to tune checked as 0 (a given one as written:
+  // a nan is reported, not tuned).
+  a.count = static_cast<int>(std::min<std::size_t>(orders.size(), kMaxAfcHarmonics));
+  AfcConfig probe;
+  probe.period_s = period;
+  probe.count =
+      static_cast<int>(std::min<std::size_t>(orders.size(), std::numeric_limits<int>::max()));
+  for (int i = 0; i < a.count; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    a.harmonics[u] = {orders[u], mu[u], phase[u]};
+    probe.harmonics[u] = {orders[u], mu_given ? mu[u] : 0.0, phase_given ? phase[u] : 0.0};
+  }
+  const auto text_of = [&](const char* leaf) {
+    const nlohmann::json* v = usable(leaf);
+    return v ? detail::value_text(*v) : std::string();
+  };
+  for (const Problem& p : find_problems(probe, 1.0 / fs)) {
+    if (p.key == "sample_time_s") continue;  // sample_rate_hz: the loader's own rule
+    // No usable list: reported above (none by default) or by the key's own check.
+    if (p.key == "harmonics" && orders.empty() && !hv) continue;
+    const std::size_t dot = p.key.rfind('.');
+    const std::string field = dot == std::string::npos ? p.key : p.key.substr(dot + 1);
+    if (p.key == "harmonics" || field == "order") {
+      L.add(hkey, htext, p.message, p.severity);
+    } else if (field == "mu" || field == "phase_rad") {
+      L.add(pre + field, text_of(field.c_str()), p.message, p.severity);
+    } else {
+      L.add(pre + p.key, p.value, p.message, p.severity);
     }
   }
 }

@@ -197,7 +197,7 @@ TEST(PeerScenario, KeysAreValidatedWithTheKeyNamed) {
                           "controllers.rc.feedback", "lti controller"));
   EXPECT_TRUE(has_problem(
       load(kLoop + "[controllers.rc]\nfeedback = \"base\"\nq_half_order = 4\nq_cutoff_hz = 600\n"),
-      "controllers.rc.q_cutoff_hz", "sample_rate_hz / 2"));
+      "controllers.rc.q_cutoff_hz", "below the Nyquist frequency"));
   EXPECT_TRUE(has_problem(load(kLoop + "[controllers.rc]\nfeedback = \"base\"\nq_half_order = 4\n"),
                           "controllers.rc.q_half_order", "q_cutoff_hz"));
   EXPECT_TRUE(has_problem(load(kLoop + "[controllers.rc]\nfeedback = \"base\"\nkr = -1\n"),
@@ -213,6 +213,18 @@ TEST(PeerScenario, KeysAreValidatedWithTheKeyNamed) {
   EXPECT_TRUE(
       has_problem(load(kLoop + "[controllers.afc]\nfeedback = \"base\"\nharmonics = [60]\n"),
                   "controllers.afc.harmonics", "Nyquist"));
+  // The block's own rules (find_problems) at the scenario's keys, gains left to tune included:
+  // the lead tuned counts 0 in the reach, N = 4 < m + k + 1 = 5.
+  EXPECT_TRUE(has_problem(load(kLoop + "[controllers.rc]\nfeedback = \"base\"\nperiod_s = "
+                                       "0.004\nq_half_order = 4\nq_cutoff_hz = 100\n"),
+                          "controllers.rc.period_s", "q_half_order + lead_samples + 1"));
+  EXPECT_TRUE(has_problem(load(kLoop + "[controllers.afc]\nfeedback = \"base\"\nharmonics = "
+                                       "[1, 2]\nphase_rad = [0.5, nan]\n"),
+                          "controllers.afc.phase_rad", "finite"));
+  std::string many = "[controllers.afc]\nfeedback = \"base\"\nperiod_s = 1.0\nharmonics = [1";
+  for (int h = 2; h <= 33; ++h) many += ", " + std::to_string(h);
+  EXPECT_TRUE(has_problem(load(kLoop + many + "]\n"), "controllers.afc.harmonics",
+                          "holds 33 harmonics: must hold 1..32"));
   // A learning gain far too large: the check names the controller and the instability.
   EXPECT_TRUE(has_problem(
       load(kLoop +
