@@ -544,4 +544,89 @@ std::string compare_periods_csv(const CompareResult& r) {
   return o.str();
 }
 
+std::string compare_cases_table(const std::vector<CompareResult>& cases,
+                                const std::string& labels) {
+  if (cases.empty()) return "";
+  const CompareResult& first = cases.front();
+  std::ostringstream o;
+  o << "smlc compare " << first.scenario << ": " << cases.size() << " cases (" << labels
+    << "), over the cases: median, min, max\n";
+  std::vector<std::string> heads{"resid_um",  "resid/b", "RPEpp_um", "RPE/b",
+                                 "NRPE3s_um", "NRPE/b",  "S/Sb_max"};
+  for (double d : first.mismatch) heads.push_back("T+" + pct(d) + "%");
+  heads.push_back("perturbed");
+  char b[512];
+  std::snprintf(b, sizeof b, "%-12s %-6s", "controller", "");
+  o << b;
+  for (const auto& h : heads) {
+    std::snprintf(b, sizeof b, " %10s", h.c_str());
+    o << b;
+  }
+  o << "\n";
+  std::string notes;
+  const auto ratio = [](const std::optional<double>& x, const std::optional<double>& base) {
+    return x && base && *base != 0 ? std::optional<double>(*x / *base) : std::nullopt;
+  };
+  for (std::size_t r = 0; r < first.rows.size(); ++r) {
+    const std::string& name = first.rows[r].name;
+    std::vector<std::vector<double>> col(heads.size());
+    std::vector<std::size_t> absent(heads.size(), 0);
+    for (const CompareResult& c : cases) {
+      const CompareRow* x = nullptr;
+      for (const CompareRow& y : c.rows) {
+        if (y.name == name) x = &y;
+      }
+      std::vector<std::optional<double>> v(heads.size());
+      if (x && !c.rows.empty()) {
+        const CompareRow& base = c.rows.front();
+        v[0] = x->residual_rms_um;
+        v[1] = ratio(x->residual_rms_um, base.residual_rms_um);
+        v[2] = x->rpe_pp_um;
+        v[3] = ratio(x->rpe_pp_um, base.rpe_pp_um);
+        v[4] = x->nrpe_3sigma_um;
+        v[5] = ratio(x->nrpe_3sigma_um, base.nrpe_3sigma_um);
+        v[6] = x->s_ratio_max;
+        for (std::size_t m = 0; m < first.mismatch.size() && m < x->mismatch.size(); ++m) {
+          v[7 + m] = x->mismatch[m];
+        }
+        v.back() = x->perturbed;
+      }
+      for (std::size_t k = 0; k < heads.size(); ++k) {
+        if (v[k] && std::isfinite(*v[k])) {
+          col[k].push_back(*v[k]);
+        } else {
+          ++absent[k];
+        }
+      }
+    }
+    for (auto& c : col) std::sort(c.begin(), c.end());
+    const char* stat[3] = {"median", "min", "max"};
+    for (int st = 0; st < 3; ++st) {
+      std::snprintf(b, sizeof b, "%-12s %-6s", st == 0 ? name.c_str() : "", stat[st]);
+      o << b;
+      for (const auto& c : col) {
+        std::optional<double> v;
+        if (!c.empty()) {
+          const std::size_t n = c.size();
+          v = st == 1   ? c.front()
+              : st == 2 ? c.back()
+                        : (n % 2 ? c[n / 2] : 0.5 * (c[n / 2 - 1] + c[n / 2]));
+        }
+        std::snprintf(b, sizeof b, " %10s", opt_text(v).c_str());
+        o << b;
+      }
+      o << "\n";
+    }
+    for (std::size_t k = 0; k < heads.size(); ++k) {
+      if (absent[k] == 0) continue;
+      notes += "  " + name + ": " + heads[k] + " absent in " + std::to_string(absent[k]) + " of " +
+               std::to_string(cases.size()) + " cases\n";
+    }
+  }
+  o << "x/b: the value over the same case's baseline (" << first.baseline
+    << "); the other columns as in each case's table\n";
+  if (!notes.empty()) o << "left out of the statistics ('-': not measured or diverged):\n" << notes;
+  return o.str();
+}
+
 }  // namespace smlc::scenario

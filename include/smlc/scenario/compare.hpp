@@ -76,4 +76,13 @@ struct CompareResult {
 [[nodiscard]] std::string compare_json(const CompareResult& r);
 [[nodiscard]] std::string compare_periods_csv(const CompareResult& r);
 
+/// Several comparisons of the same controllers (`smlc compare --all-cases`: the IEEJ cases),
+/// summarised: for each controller (the rows of the first), the median, min and max over the
+/// cases of resid_um, RPEpp_um, NRPE3s_um, each also relative to the same case's baseline
+/// (resid/b, RPE/b, NRPE/b), S/Sb_max, the mismatch columns and perturbed; a value absent
+/// ('-', e.g. a diverged perturbed run) is left out and counted in a note. `labels` name the
+/// cases in the title (e.g. "1..30").
+[[nodiscard]] std::string compare_cases_table(const std::vector<CompareResult>& cases,
+                                              const std::string& labels);
+
 }  // namespace smlc::scenario
