@@ -136,6 +136,8 @@ ManyOutput run_scenarios(const std::vector<Scenario>& scenarios, const ManyOptio
     for (std::size_t c = 0; c < o.size() && c < a.size(); ++c) {
       o[c].convergence = a[c].convergence;
       o[c].convergence_error = a[c].convergence_error;
+      o[c].peer_factor = a[c].peer_factor;
+      o[c].peer_factor_basis = a[c].peer_factor_basis;
     }
   };
 

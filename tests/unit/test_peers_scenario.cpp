@@ -238,6 +238,14 @@ TEST(PeerScenario, SweepsRunThemOnTheSingleSimulator) {
   sc::Scenario s = *r.scenario;
   const std::string why = sc::batch_refusal(s, sc::simulation_spec(s));
   EXPECT_NE(why.find("controllers.afc"), std::string::npos) << why;
+  // run_scenarios (the sweep's runner) gives the peers' predicted factor as run_scenario does.
+  const sc::ManyOutput many = sc::run_scenarios({s}, {});
+  ASSERT_TRUE(many.outcomes[0]);
+  for (const auto& o : *many.outcomes[0]) {
+    if (o.name != "rc" && o.name != "afc") continue;
+    ASSERT_TRUE(o.peer_factor) << o.name;
+    EXPECT_EQ(*o.peer_factor, sc::predict_peer(s, named(s, o.name)).factor_per_period) << o.name;
+  }
 }
 
 TEST(Compare, TableOnASmallLoopHasTheColumnsAndSaneNumbers) {
