@@ -6,8 +6,10 @@
 
 namespace smlc::batch::detail {
 
-// sim::ClosedLoop::tick, operation for operation, on W lanes.
-template <class Ctrl, class Plant>
+// sim::ClosedLoop::tick, operation for operation, on W lanes. K > 0 (SMLC only): the
+// controller's step_fixed<K, plain law>(), its dispatch taken once for the block by
+// advance_any() (the same code as step(), so the same bits); K = 0: step().
+template <int K, class Ctrl, class Plant>
 inline void advance(Group<Ctrl, Plant>& g, std::int64_t n, const BlockIo& io,
                     BlockAccount& acc) noexcept {
   const L hi(g.limit_a);
@@ -24,7 +26,12 @@ inline void advance(Group<Ctrl, Plant>& g, std::int64_t n, const BlockIo& io,
     const L q = g.plant.predicted_output();  // as sim::LtiPlant::output()
     const L measured = q + io.m[i];
     const L y = sensed ? g.sensor.measure(measured) : measured;  // (measure() is y without them)
-    const StepResult<L> r = g.ctrl.step(y - io.r[i]);
+    StepResult<L> r;
+    if constexpr (K > 0) {
+      r = g.ctrl.template step_fixed<K, true>(y - io.r[i]);
+    } else {
+      r = g.ctrl.step(y - io.r[i]);
+    }
     L u = r.u;
     if (limited) u = lanes::select(u < lo, lo, lanes::select(hi < u, hi, u));  // std::clamp
     const L applied = u + io.d[i];
@@ -43,6 +50,34 @@ inline void advance(Group<Ctrl, Plant>& g, std::int64_t n, const BlockIo& io,
   acc.sum_u2 = sum_u2;
   acc.u_peak = u_peak;
   acc.ok = ok;
+}
+
+// advance() with the SMLC's active-count dispatch taken once for the block: one loop per
+// table window of the paper's plain law (K = 1..8), step() for the rest (options, closed form).
+template <class Plant>
+inline void advance_any(Group<Smlc, Plant>& g, std::int64_t n, const BlockIo& io,
+                        BlockAccount& acc) noexcept {
+  static_assert(Smlc::kUnrolledActive == 8, "one case per table window below");
+  switch (g.ctrl.plain_law() ? g.ctrl.fixed_active() : 0) {
+    case 1:
+      return advance<1>(g, n, io, acc);
+    case 2:
+      return advance<2>(g, n, io, acc);
+    case 3:
+      return advance<3>(g, n, io, acc);
+    case 4:
+      return advance<4>(g, n, io, acc);
+    case 5:
+      return advance<5>(g, n, io, acc);
+    case 6:
+      return advance<6>(g, n, io, acc);
+    case 7:
+      return advance<7>(g, n, io, acc);
+    case 8:
+      return advance<8>(g, n, io, acc);
+    default:
+      return advance<0>(g, n, io, acc);
+  }
 }
 
 }  // namespace smlc::batch::detail

@@ -7,11 +7,11 @@ namespace {
 
 SMLC_BATCH_CLONES void advance_pid_dense(Group<Pid, DensePlant>& g, std::int64_t n,
                                          const BlockIo& io, BlockAccount& acc) noexcept {
-  advance(g, n, io, acc);
+  advance<0>(g, n, io, acc);
 }
 SMLC_BATCH_CLONES void advance_pid_modal(Group<Pid, ModalPlant>& g, std::int64_t n,
                                          const BlockIo& io, BlockAccount& acc) noexcept {
-  advance(g, n, io, acc);
+  advance<0>(g, n, io, acc);
 }
 
 }  // namespace

@@ -7,7 +7,7 @@ namespace {
 
 SMLC_BATCH_CLONES void advance_smlc_dense(Group<Smlc, DensePlant>& g, std::int64_t n,
                                           const BlockIo& io, BlockAccount& acc) noexcept {
-  advance(g, n, io, acc);
+  advance_any(g, n, io, acc);
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include "smlc/kernel/peer_plugin.hpp"
 #include "smlc/kernel/pid.hpp"
 #include "smlc/kernel/repetitive.hpp"
+#include "smlc/kernel/simd_lanes.hpp"
 #include "smlc/kernel/smlc.hpp"
 
 namespace {
@@ -182,6 +183,34 @@ TEST(RealTime, SmlcAllOptionsAndPeriodChangeNoAllocation) {
   c.leakage_per_s = 0.5;
   c.u_limit_a = 0.004;
   run_smlc(c, true);
+}
+
+// step_fixed<K, plain>() (the batched engine's entry: the active-count dispatch taken by the
+// caller) on a scalar and on 8 double lanes, with NaN dropouts in some lanes (the mixed path).
+using SmlcLanes = smlc::SlidingModeLearningController<smlc::Lanes<double, 8>>;
+static_assert(noexcept(std::declval<Smlc1&>().step_fixed<4, true>(0.0)));
+static_assert(noexcept(std::declval<SmlcLanes&>().step_fixed<4, true>(smlc::Lanes<double, 8>())));
+static_assert(noexcept(std::declval<SmlcLanes&>().step(smlc::Lanes<double, 8>())));
+TEST(RealTime, SmlcStepFixedScalarAndLanesNoAllocation) {
+  const smlc::SmlcConfig cfg = config(25, 1.0 / 60.0, 1.5);
+  Smlc1 c;
+  ASSERT_EQ(c.init(cfg, kDt), smlc::InitStatus::kOk);
+  ASSERT_EQ(c.fixed_active(), 4);
+  ASSERT_TRUE(c.plain_law());
+  SmlcLanes v;
+  ASSERT_EQ(v.init(cfg, kDt), smlc::InitStatus::kOk);
+  ASSERT_EQ(v.fixed_active(), 4);
+  double sink = 0;
+  const long n = allocations_during([&] {
+    for (int k = 0; k < kSteps; ++k) {
+      sink += c.step_fixed<4, true>(error_at(k)).u;
+      smlc::Lanes<double, 8> e;
+      for (int l = 0; l < 8; ++l) e.set(l, error_at(k + 3 * l * (l % 2)));
+      sink += v.step_fixed<4, true>(e).u[k % 8];
+    }
+  });
+  EXPECT_EQ(n, 0);
+  EXPECT_TRUE(std::isfinite(sink));
 }
 
 // The Fourier basis (basis = fourier, N = 2H + 1 global regressors): table, closed form (an

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <utility>
 
 #include "smlc/kernel/lti_stepper.hpp"
 #include "smlc/kernel/pid.hpp"
@@ -120,6 +121,75 @@ TEST(Lanes, SmlcWithLimitLeadAndBoundaryLayerMatchesScalar) {
     cfg[l].Q = 2e-5;
   }
   expect_lanes_match(cfg, 6000);
+}
+
+// step_fixed<K, kPlain>() of a lane controller against step() of a twin set up alike, sample for
+// sample, with NaN/inf dropouts in some lanes: both the all-finite path and the mixed one.
+template <int K, bool kPlain>
+void expect_fixed_matches_step(const std::array<SmlcConfig, W>& cfg, int samples) {
+  smlc::SlidingModeLearningController<L> fixed, twin;
+  ASSERT_EQ(fixed.init_lanes(cfg, 1e-5), InitStatus::kOk);
+  ASSERT_EQ(twin.init_lanes(cfg, 1e-5), InitStatus::kOk);
+  ASSERT_EQ(fixed.fixed_active(), K);
+  ASSERT_EQ(fixed.plain_law(), kPlain);
+  int all_finite = 0, mixed = 0;
+  for (int k = 0; k < samples; ++k) {
+    L e;
+    int finite = 0;
+    for (int l = 0; l < W; ++l) {
+      e.set(l, lane_error(k, l));
+      finite += std::isfinite(e[l]) ? 1 : 0;
+    }
+    all_finite += finite == W;
+    mixed += finite > 0 && finite < W;
+    const auto r = fixed.template step_fixed<K, kPlain>(e);
+    const auto t = twin.step(e);
+    for (int l = 0; l < W; ++l) {
+      ASSERT_TRUE(same_bits(r.u[l], t.u[l])) << "K=" << K << " k=" << k << " lane " << l;
+      ASSERT_TRUE(same_bits(r.s[l], t.s[l])) << "K=" << K << " k=" << k << " lane " << l;
+      ASSERT_TRUE(same_bits(r.w[l], t.w[l])) << "K=" << K << " k=" << k << " lane " << l;
+      ASSERT_EQ(r.status[l], t.status[l]) << "K=" << K << " k=" << k << " lane " << l;
+    }
+  }
+  const auto c = fixed.coefficients(), d = twin.coefficients();
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    for (int l = 0; l < W; ++l) ASSERT_TRUE(same_bits(c[i][l], d[i][l])) << i << " lane " << l;
+  }
+  EXPECT_GT(all_finite, 0);  // the paths this test is for must have been taken
+  EXPECT_GT(mixed, 0);
+}
+
+template <bool kPlain>
+void expect_fixed_matches_step(const std::array<SmlcConfig, W>& cfg, int k, int samples) {
+  switch (k) {
+    case 2:
+      return expect_fixed_matches_step<2, kPlain>(cfg, samples);
+    case 4:
+      return expect_fixed_matches_step<4, kPlain>(cfg, samples);
+    case 5:
+      return expect_fixed_matches_step<5, kPlain>(cfg, samples);
+    case 8:
+      return expect_fixed_matches_step<8, kPlain>(cfg, samples);
+    default:
+      FAIL() << "no case for K = " << k;
+  }
+}
+
+TEST(Lanes, SmlcStepFixedMatchesStep) {
+  // sp/h = 0 (Dirac), 1.5 (the paper's), 3 and 6: 2, 4, 5 and 8 active shape functions.
+  const std::array<std::pair<double, int>, 4> spans = {{{0.0, 2}, {1.5, 4}, {3.0, 5}, {6.0, 8}}};
+  for (const auto& [sp_over_h, k] : spans) {
+    std::array<SmlcConfig, W> cfg;
+    for (int l = 0; l < W; ++l) {
+      cfg[l] = base_config();
+      cfg[l].sp_s = sp_over_h * cfg[l].period_s / cfg[l].N;
+      cfg[l].K *= 1.0 + 0.1 * l;
+      cfg[l].KL = l == 3 ? 0.0 : cfg[l].KL * (1.0 + 0.2 * l);  // lane 3 does not learn
+    }
+    expect_fixed_matches_step<true>(cfg, k, 3000);
+    for (SmlcConfig& c : cfg) c.u_limit_a = 0.006;  // options on: the law tests them at run time
+    expect_fixed_matches_step<false>(cfg, k, 3000);
+  }
 }
 
 TEST(Lanes, PidMatchesScalar) {

@@ -156,11 +156,28 @@ void set_lane(Lanes<T, W>& x, int lane, double value) noexcept {
 constexpr bool any(bool m) noexcept { return m; }
 constexpr bool none(bool m) noexcept { return !m; }
 constexpr bool all(bool m) noexcept { return m; }
+namespace detail {
+/// The OR of the N elements of v by halving: log2(N) vector ORs of the two halves, where a loop
+/// over the lanes moves each one out of its register (any() and all() run on every sample of
+/// the batched loop).
+template <typename E, int N, typename V>
+E or_reduce(const V& v) noexcept {
+  if constexpr (N == 1) {
+    return v[0];
+  } else {
+    typedef E Half __attribute__((vector_size(N / 2 * sizeof(E))));
+    static_assert(sizeof(V) == 2 * sizeof(Half));
+    Half lo, hi;
+    std::memcpy(&lo, &v, sizeof lo);
+    std::memcpy(&hi, reinterpret_cast<const char*>(&v) + sizeof lo, sizeof hi);
+    return or_reduce<E, N / 2>(lo | hi);
+  }
+}
+}  // namespace detail
+
 template <typename T, int W>
 bool any(Mask<T, W> m) noexcept {
-  typename Mask<T, W>::element acc = 0;
-  for (int i = 0; i < W; ++i) acc |= m.v[i];
-  return acc != 0;
+  return detail::or_reduce<typename Mask<T, W>::element, W>(m.v) != 0;
 }
 template <typename T, int W>
 bool none(Mask<T, W> m) noexcept {

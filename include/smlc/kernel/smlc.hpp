@@ -215,6 +215,30 @@ class SlidingModeLearningController {
     return {u[0], s[0], w[0], st};
   }
 
+  /// Table windows with code of their own: 1..kUnrolledActive active shape functions.
+  static constexpr int kUnrolledActive = 8;
+
+  /// The K of step_fixed<K, plain_law()>() that step() runs now (the table path with
+  /// K = active_count() in 1..kUnrolledActive), or 0 when step() runs the general law (closed
+  /// form, a larger window). It changes only with init() and change_period(). Real-time: yes.
+  [[nodiscard]] int fixed_active() const noexcept {
+    return use_table_ && active_ >= 1 && active_ <= kUnrolledActive ? active_ : 0;
+  }
+  /// Whether step() runs the paper's plain law (no boundary layer, limit, leakage or lead).
+  [[nodiscard]] bool plain_law() const noexcept { return plain_; }
+
+  /// step() without its dispatch, for a caller that takes it once for many samples (the
+  /// batched engine: one loop per K). Precondition: K == fixed_active() and
+  /// kPlain == plain_law() (or kPlain false: the options then tested at run time). The same
+  /// code as step() takes, so the same bits. Real-time: yes.
+  template <int K, bool kPlain>
+  [[nodiscard]] StepResult<Scalar> step_fixed(Scalar error_um) noexcept requires(Dof == 1) {
+    static_assert(K >= 1 && K <= kUnrolledActive, "a table window of 1..8 active functions");
+    Vec e{error_um}, u, s, w;
+    const lanes::status_t<Scalar> st = step_impl<K, kPlain>(e, u, &s, &w);
+    return {u[0], s[0], w[0], st};
+  }
+
   /// Zeroes the learned coefficients, the integral, the derivative memory and the phase.
   void reset() noexcept {
     std::fill(coeff_.begin(), coeff_.end(), Scalar(0));
@@ -324,8 +348,6 @@ class SlidingModeLearningController {
     return u;
   }
 
-  static constexpr int kUnrolledActive = 8;  // table windows with their own code: 1..8
-
   // The table path: code compiled for the active count (1..kUnrolledActive), and for the
   // paper's plain law (kPlain: no boundary layer, limit, leakage or lead; the options' tests
   // compiled out) or any options.
@@ -372,10 +394,38 @@ class SlidingModeLearningController {
     const Window now = window<K>(false);
     Vec w;
     feedforward<K>(now, w);
-    if (lanes::none(finite)) [[unlikely]] {
-      return step_nonfinite(w, u_out, s_out, w_out);
+    if constexpr (lanes::is_scalar_v<Scalar>) {
+      if (!finite) [[unlikely]] {
+        return step_nonfinite(w, u_out, s_out, w_out);
+      }
+    } else {
+      // The common sample where every lane is finite runs the law with the per-lane selects of
+      // the safe path folded away (the same values as the mixed path with every lane taken).
+      if (!lanes::all(finite)) [[unlikely]] {
+        if (lanes::none(finite)) return step_nonfinite(w, u_out, s_out, w_out);
+        return step_mixed<K, kPlain>(error_um, u_out, s_out, w_out, now, w, finite);
+      }
     }
-    if constexpr (lanes::is_scalar_v<Scalar>) finite = true;  // the one lane is finite here
+    return step_law<K, kPlain, true>(error_um, u_out, s_out, w_out, now, w, Mask(true));
+  }
+
+  // A lane sample where some lanes' inputs are finite and others not: the law with the
+  // non-finite lanes kept on the safe path. Out of line: it is the rare path.
+  template <int K, bool kPlain>
+  [[gnu::noinline]] lanes::status_t<Scalar> step_mixed(const Vec& error_um, Vec& u_out, Vec* s_out,
+                                                       Vec* w_out, const Window& now, const Vec& w,
+                                                       Mask finite) noexcept {
+    return step_law<K, kPlain, false>(error_um, u_out, s_out, w_out, now, w, finite);
+  }
+
+  // The law once the window and w are known, for the lanes in `finite` (kAllFinite: all of
+  // them, a constant; a scalar always, step_nonfinite having taken its other case).
+  template <int K, bool kPlain, bool kAllFinite>
+  [[gnu::always_inline]] inline lanes::status_t<Scalar> step_law(const Vec& error_um, Vec& u_out,
+                                                                 Vec* s_out, Vec* w_out,
+                                                                 const Window& now, const Vec& w,
+                                                                 Mask finite_lanes) noexcept {
+    const Mask finite = kAllFinite ? Mask(true) : finite_lanes;
     const bool has_limit = !kPlain && has_limit_;
     Vec s;
     std::array<typename SlidingSurface<Scalar>::Candidate, Dof> cand;
