@@ -8,7 +8,9 @@ namespace smlc::batch::detail {
 
 // sim::ClosedLoop::tick, operation for operation, on W lanes. K > 0 (SMLC only): the
 // controller's step_fixed<K, plain law>(), its dispatch taken once for the block by
-// advance_any() (the same code as step(), so the same bits); K = 0: step().
+// advance_block() (the same code as step(), so the same bits); K = 0: step(). The block's
+// buffers are distinct arrays, none inside the group: restrict lets the compiler keep the
+// group's state in registers across their stores (measured: 52 -> 40 ns per 8-lane step).
 template <int K, class Ctrl, class Plant>
 inline void advance(Group<Ctrl, Plant>& g, std::int64_t n, const BlockIo& io,
                     BlockAccount& acc) noexcept {
@@ -22,24 +24,30 @@ inline void advance(Group<Ctrl, Plant>& g, std::int64_t n, const BlockIo& io,
   L sum_u2 = acc.sum_u2;
   L u_peak = acc.u_peak;
   LMask ok = acc.ok;
+  const L* __restrict in_d = io.d;
+  const L* __restrict in_m = io.m;
+  const L* __restrict in_r = io.r;
+  L* __restrict out_e = io.e;
+  L* __restrict out_u = io.u;
+  LStatus* __restrict out_st = io.st;
   for (std::int64_t i = 0; i < n; ++i) {
     const L q = g.plant.predicted_output();  // as sim::LtiPlant::output()
-    const L measured = q + io.m[i];
+    const L measured = q + in_m[i];
     const L y = sensed ? g.sensor.measure(measured) : measured;  // (measure() is y without them)
     StepResult<L> r;
     if constexpr (K > 0) {
-      r = g.ctrl.template step_fixed<K, true>(y - io.r[i]);
+      r = g.ctrl.template step_fixed<K, true>(y - in_r[i]);
     } else {
-      r = g.ctrl.step(y - io.r[i]);
+      r = g.ctrl.step(y - in_r[i]);
     }
     L u = r.u;
     if (limited) u = lanes::select(u < lo, lo, lanes::select(hi < u, hi, u));  // std::clamp
-    const L applied = u + io.d[i];
+    const L applied = u + in_d[i];
     for (int s = 0; s < substeps; ++s) g.plant.step(applied);
-    const L e = q - io.r[i];
-    io.e[i] = e;
-    io.u[i] = u;
-    io.st[i] = r.status;
+    const L e = q - in_r[i];
+    out_e[i] = e;
+    out_u[i] = u;
+    out_st[i] = r.status;
     // sim::ClosedLoop::check (false for NaN), then sim::simulate's sum of u^2 and peak |u|
     // (std::max(peak, |u|); |u| as x < 0 ? -x : x, the same value wherever the check passes).
     const L au = lanes::abs(u);
@@ -52,32 +60,11 @@ inline void advance(Group<Ctrl, Plant>& g, std::int64_t n, const BlockIo& io,
   acc.ok = ok;
 }
 
-// advance() with the SMLC's active-count dispatch taken once for the block: one loop per
-// table window of the paper's plain law (K = 1..8), step() for the rest (options, closed form).
-template <class Plant>
-inline void advance_any(Group<Smlc, Plant>& g, std::int64_t n, const BlockIo& io,
-                        BlockAccount& acc) noexcept {
-  static_assert(Smlc::kUnrolledActive == 8, "one case per table window below");
-  switch (g.ctrl.plain_law() ? g.ctrl.fixed_active() : 0) {
-    case 1:
-      return advance<1>(g, n, io, acc);
-    case 2:
-      return advance<2>(g, n, io, acc);
-    case 3:
-      return advance<3>(g, n, io, acc);
-    case 4:
-      return advance<4>(g, n, io, acc);
-    case 5:
-      return advance<5>(g, n, io, acc);
-    case 6:
-      return advance<6>(g, n, io, acc);
-    case 7:
-      return advance<7>(g, n, io, acc);
-    case 8:
-      return advance<8>(g, n, io, acc);
-    default:
-      return advance<0>(g, n, io, acc);
-  }
+// Which loop of SMLC_BATCH_SMLC_LOOPS runs a group's block: its table window K = 1..8 when the
+// controller runs the paper's plain law from the table, else 0 (step()).
+inline int smlc_loop_index(const Smlc& c) noexcept {
+  static_assert(Smlc::kUnrolledActive == 8, "SMLC_BATCH_SMLC_LOOPS has one loop per window");
+  return c.plain_law() ? c.fixed_active() : 0;
 }
 
 }  // namespace smlc::batch::detail
@@ -86,3 +73,47 @@ inline void advance_any(Group<Smlc, Plant>& g, std::int64_t n, const BlockIo& io
 // the kernel's blocks inlined into each clone (else they would run their baseline code, and
 // the AVX-512 clone would gain nothing).
 #define SMLC_BATCH_CLONES __attribute__((target_clones("avx512f", "avx2", "default"), flatten))
+
+// The SMLC loops of a plant kind P: advance<K> for K = 0..8, each a function of its own with
+// its clones (one function holding all nine loops compiled them worse: 67 to 80 ns per 8-lane
+// step against 53), and advance_block() taking the dispatch once per block.
+#define SMLC_BATCH_SMLC_LOOP(NAME, P, K)                                                  \
+  SMLC_BATCH_CLONES void NAME##_##K(Group<Smlc, P>& g, std::int64_t n, const BlockIo& io, \
+                                    BlockAccount& acc) noexcept {                         \
+    advance<K>(g, n, io, acc);                                                            \
+  }
+#define SMLC_BATCH_SMLC_LOOPS(NAME, P)                                     \
+  namespace {                                                              \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 0)                                         \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 1)                                         \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 2)                                         \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 3)                                         \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 4)                                         \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 5)                                         \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 6)                                         \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 7)                                         \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 8)                                         \
+  }                                                                        \
+  void advance_block(Group<Smlc, P>& g, std::int64_t n, const BlockIo& io, \
+                     BlockAccount& acc) noexcept {                         \
+    switch (smlc_loop_index(g.ctrl)) {                                     \
+      case 1:                                                              \
+        return NAME##_1(g, n, io, acc);                                    \
+      case 2:                                                              \
+        return NAME##_2(g, n, io, acc);                                    \
+      case 3:                                                              \
+        return NAME##_3(g, n, io, acc);                                    \
+      case 4:                                                              \
+        return NAME##_4(g, n, io, acc);                                    \
+      case 5:                                                              \
+        return NAME##_5(g, n, io, acc);                                    \
+      case 6:                                                              \
+        return NAME##_6(g, n, io, acc);                                    \
+      case 7:                                                              \
+        return NAME##_7(g, n, io, acc);                                    \
+      case 8:                                                              \
+        return NAME##_8(g, n, io, acc);                                    \
+      default:                                                             \
+        return NAME##_0(g, n, io, acc);                                    \
+    }                                                                      \
+  }

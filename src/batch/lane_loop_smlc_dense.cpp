@@ -3,18 +3,7 @@
 #include "lane_loop_body.hpp"
 
 namespace smlc::batch::detail {
-namespace {
 
-SMLC_BATCH_CLONES void advance_smlc_dense(Group<Smlc, DensePlant>& g, std::int64_t n,
-                                          const BlockIo& io, BlockAccount& acc) noexcept {
-  advance_any(g, n, io, acc);
-}
-
-}  // namespace
-
-void advance_block(Group<Smlc, DensePlant>& g, std::int64_t n, const BlockIo& io,
-                   BlockAccount& acc) noexcept {
-  advance_smlc_dense(g, n, io, acc);
-}
+SMLC_BATCH_SMLC_LOOPS(advance_smlc_dense, DensePlant)
 
 }  // namespace smlc::batch::detail
