@@ -19,11 +19,21 @@ set(SMLC_BUILD_TESTS OFF)
 set(SMLC_BUILD_BENCH OFF)
 include(SmlcDependencies)
 
-# The library's sources, instrumented for the fuzzer's coverage and the sanitizers. The batched
-# engine (src/batch: SIMD multiversioning with GCC attributes clang refuses) is not on the
-# paths fuzzed and is left out.
+# The library's sources, instrumented for the fuzzer's coverage and the sanitizers, less what
+# the two fuzzers never reach: the batched engine (src/batch: SIMD multiversioning with GCC
+# attributes clang refuses), the reproduction, the benchmark protocol, the runners and reports,
+# the fault tables other than bad input's checks. Found from the linker's map (-Wl,-Map: 39 of
+# the 64 objects are pulled into the two fuzzers); a file left out that a fuzzer needs is a
+# link error here, never a silent gap. Compiling only those took the fuzz build from 64 to 39
+# translation units (CI's budget).
 file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${SMLC_ROOT}/src/*.cpp)
-list(FILTER sources EXCLUDE REGEX "/src/batch/")
+list(FILTER sources EXCLUDE REGEX "/src/(batch|reproduce|benchmark)/")
+list(FILTER sources EXCLUDE REGEX
+     "/src/faults/(analysis_cases|cases|hostile_input|long_run|output_cases|registry|rig|state_cases)\\.cpp$")
+list(FILTER sources EXCLUDE REGEX
+     "/src/scenario/(compare|report|run|run_many|sweep)\\.cpp$")
+list(FILTER sources EXCLUDE REGEX
+     "/src/(analysis/convergence_json|io/peer_state|lti/time_response|plant/two_link_arm)\\.cpp$")
 add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
                     -fno-omit-frame-pointer -ffp-contract=off)
 add_link_options(-fsanitize=address,undefined)

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -282,7 +283,8 @@ std::string join(const std::vector<std::string>& v) {
 using namespace spawn_detail;
 
 std::vector<CliCase> run_cli_cases(const std::string& cli, const std::string& source_dir,
-                                   const std::string& scratch_dir) {
+                                   const std::string& scratch_dir,
+                                   const std::vector<std::string>& only) {
   const fs::path scratch(scratch_dir);
   std::error_code ec;
   fs::remove_all(scratch, ec);
@@ -546,7 +548,13 @@ std::vector<CliCase> run_cli_cases(const std::string& cli, const std::string& so
   (void)source_dir;
   (void)dev_null;
   int n = 0;
+  const auto wanted = [&](const std::string& id) {
+    return only.empty() || std::any_of(only.begin(), only.end(), [&](const std::string& part) {
+             return id.find(part) != std::string::npos;
+           });
+  };
   for (const Spec& s : specs) {
+    if (!wanted(s.id)) continue;
     CliCase cc;
     cc.id = s.id;
     cc.unprivileged = s.unprivileged;

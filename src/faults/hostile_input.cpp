@@ -100,7 +100,8 @@ struct Spec {
 
 }  // namespace
 
-std::vector<HostileCase> run_hostile_cases(const std::string& cli, const std::string& scratch_dir) {
+std::vector<HostileCase> run_hostile_cases(const std::string& cli, const std::string& scratch_dir,
+                                           const std::string& row) {
   const fs::path dir(scratch_dir);
   std::error_code ec;
   fs::remove_all(dir, ec);
@@ -519,6 +520,7 @@ std::vector<HostileCase> run_hostile_cases(const std::string& cli, const std::st
   std::vector<HostileCase> cases;
   int n = 0;
   for (const Spec& s : specs) {
+    if (!row.empty() && s.row != row) continue;
     HostileCase hc;
     hc.id = s.id;
     hc.row = s.row;

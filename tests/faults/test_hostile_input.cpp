@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "smlc/faults/hostile_input.hpp"
 
@@ -15,23 +16,24 @@ namespace {
 
 using smlc::faults::HostileCase;
 
+// Each test runs only its own row (ctest runs every test in its own process: the whole table
+// in a suite set-up ran 5 times, 129 s of CPU under AddressSanitizer), in its own folder.
 class HostileInput : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    std::random_device rd;
-    dir_ = (std::filesystem::temp_directory_path() / ("smlc-test-hostile-" + std::to_string(rd())))
-               .string();
-    cases_ = smlc::faults::run_hostile_cases(SMLC_CLI, dir_);
-  }
-  static void TearDownTestSuite() {
+  void TearDown() override {
+    if (dir_.empty()) return;
     std::error_code ec;
     std::filesystem::remove_all(dir_, ec);
   }
-  // Every case of the row passes; at least min_count of them ran.
-  static void expect_row(const std::string& row, int min_count) {
+  // Runs the row's cases: every one passes; at least min_count of them ran.
+  void expect_row(const std::string& row, int min_count) {
+    std::random_device rd;
+    dir_ = (std::filesystem::temp_directory_path() / ("smlc-test-hostile-" + std::to_string(rd())))
+               .string();
+    const std::vector<HostileCase> cases = smlc::faults::run_hostile_cases(SMLC_CLI, dir_, row);
     int n = 0;
-    for (const HostileCase& c : cases_) {
-      if (c.row != row) continue;
+    for (const HostileCase& c : cases) {
+      EXPECT_EQ(c.row, row) << c.id;
       ++n;
       EXPECT_TRUE(c.pass) << c.id << ": " << c.why << "\n  command: " << c.command
                           << "\n  exit code: " << c.exit_code << ", signal " << c.signal
@@ -39,8 +41,7 @@ class HostileInput : public ::testing::Test {
     }
     EXPECT_GE(n, min_count) << "cases of row '" << row << "'";
   }
-  static inline std::string dir_;
-  static inline std::vector<HostileCase> cases_;
+  std::string dir_;
 };
 
 TEST_F(HostileInput, NestingAndSizesRefusedBeforeParsing) { expect_row("nesting", 7); }

@@ -49,10 +49,13 @@ struct CliCase {
   std::string why;  ///< what failed, when it failed
 };
 
-/// Runs every command-line case against `cli` (the smlc executable), in `scratch_dir`.
+/// Runs the command-line cases against `cli` (the smlc executable), in `scratch_dir`: every
+/// case, or with `only` non-empty the cases whose id contains one of its parts (a test runs
+/// its own group, not the whole table once per test).
 [[nodiscard]] std::vector<CliCase> run_cli_cases(const std::string& cli,
                                                  const std::string& source_dir,
-                                                 const std::string& scratch_dir);
+                                                 const std::string& scratch_dir,
+                                                 const std::vector<std::string>& only = {});
 
 /// What a child process did.
 struct ChildResult {

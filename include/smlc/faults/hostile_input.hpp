@@ -30,9 +30,11 @@ struct HostileCase {
   std::string why;  ///< what failed, when it failed
 };
 
-/// Runs every hostile case against `cli` (the smlc executable) in `scratch_dir`.
+/// Runs the hostile cases against `cli` (the smlc executable) in `scratch_dir`: every case, or
+/// with `row` non-empty that row's only.
 [[nodiscard]] std::vector<HostileCase> run_hostile_cases(const std::string& cli,
-                                                         const std::string& scratch_dir);
+                                                         const std::string& scratch_dir,
+                                                         const std::string& row = {});
 
 /// The cases grouped into one row per class.
 [[nodiscard]] std::vector<FaultRow> hostile_rows(const std::string& cli,
