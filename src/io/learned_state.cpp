@@ -22,12 +22,6 @@ namespace {
 constexpr const char* kMagic = "smlc-learned-state";
 constexpr int kVersion = 1;
 
-std::string hex64(std::uint64_t v) {
-  char buf[20];
-  std::snprintf(buf, sizeof buf, "%016" PRIx64, v);
-  return buf;
-}
-
 std::string num(double v) { return format_value(v); }
 
 const char* norm_name(KernelNormalization k) {
@@ -122,6 +116,12 @@ class Parser {
 };
 
 }  // namespace
+
+std::string hex64(std::uint64_t v) {
+  char buf[20];
+  std::snprintf(buf, sizeof buf, "%016" PRIx64, v);
+  return buf;
+}
 
 std::uint64_t fnv1a64(std::string_view bytes) noexcept {
   std::uint64_t h = 0xcbf29ce484222325ULL;

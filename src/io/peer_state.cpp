@@ -2,7 +2,6 @@
 
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 
 #include "smlc/control/problem.hpp"
 
@@ -13,11 +12,6 @@ namespace {
 constexpr const char* kMagic = "smlc-peer-state";
 constexpr int kVersion = 1;
 
-std::string hex64(std::uint64_t v) {
-  char b[17];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(v));
-  return b;
-}
 std::string num(double v) { return format_value(v); }
 
 std::uint64_t fingerprint_of(const PeerState& s, const std::string& plant) {

@@ -3,12 +3,9 @@
 // every example command of docs/scenario.md and docs/results.md.
 #include <gtest/gtest.h>
 #include <matio.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -16,28 +13,18 @@
 #include <string>
 #include <tuple>
 
+#include "cli_run.hpp"
 #include "scenario_files.hpp"
 #include "smlc/io/files.hpp"
 
 namespace fs = std::filesystem;
 namespace {
 
-struct Result {
-  int code;
-  std::string out;  // stdout and stderr
-};
+using Result = smlc_test::CliResult;
 
 // Runs a shell command in `dir`, with `smlc` on PATH being the built CLI.
 Result sh(const std::string& cmd, const fs::path& dir) {
-  const fs::path cli = SMLC_CLI;
-  const std::string full = "cd '" + dir.string() + "' && PATH='" + cli.parent_path().string() +
-                           "':\"$PATH\" " + cmd + " 2>&1";
-  FILE* p = ::popen(full.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = ::pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+  return smlc_test::run_with_cli_on_path(cmd, dir);
 }
 
 class Cli : public ::testing::Test {

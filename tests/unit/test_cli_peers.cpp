@@ -1,44 +1,26 @@
 // The peers from the command line (issue 14): `smlc run --save-state / --load-state` for an rc*
 // or afc* controller, `smlc compare` (its files, its refusals with exit 2 and nothing written).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
+
+#include "cli_run.hpp"
+#include "smlc/io/files.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;
-};
+using Result = smlc_test::CliResult;
 
-Result run(const std::string& args, const fs::path& dir) {
-  const std::string full =
-      "cd '" + dir.string() + "' && '" + std::string(SMLC_CLI) + "' " + args + " 2>&1";
-  FILE* p = ::popen(full.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = ::pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+Result run(const std::string& args, const fs::path& dir) { return smlc_test::run_cli(args, dir); }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string slurp(const fs::path& p) { return smlc::io::read_text_file(p); }
 
 class CliPeers : public ::testing::Test {
  protected:

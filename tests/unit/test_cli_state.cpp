@@ -4,12 +4,9 @@
 // continue = uninterrupted). A loaded converged state starts the run converged; a corrupt,
 // incompatible or ambiguous request is refused with exit 2 and nothing written.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -17,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_run.hpp"
 #include "smlc/io/files.hpp"
 #include "smlc/io/learned_state.hpp"
 #include "smlc/scenario/run.hpp"
@@ -27,21 +25,9 @@ namespace io = smlc::io;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;
-};
+using Result = smlc_test::CliResult;
 
-Result run(const std::string& args, const fs::path& dir) {
-  const std::string full =
-      "cd '" + dir.string() + "' && '" + std::string(SMLC_CLI) + "' " + args + " 2>&1";
-  FILE* p = ::popen(full.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = ::pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+Result run(const std::string& args, const fs::path& dir) { return smlc_test::run_cli(args, dir); }
 
 // The measurement column of the SMLC (what its step() was given: y - q_d, q_d = 0).
 std::vector<double> column(const std::string& csv, const std::string& name) {

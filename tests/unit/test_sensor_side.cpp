@@ -4,10 +4,8 @@
 // docs/simulator.md, docs/results.md).
 #include <gtest/gtest.h>
 #include <matio.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -16,8 +14,8 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <random>
-#include <sstream>
 
+#include "cli_run.hpp"
 #include "smlc/analysis/metrics.hpp"
 #include "smlc/disturbance/disturbance.hpp"
 #include "smlc/io/results.hpp"
@@ -209,17 +207,10 @@ TEST_F(SensorSide, BadTablesAndMissingMatVariablesExit2NamingKeyAndRuleAndWriteN
       {"[plant]\nsubsteps = 2.5\n", "plant.substeps = 2.5: must be an integer"},
       {"[metrics]\nposition_unit = \"track\"\n",
        "metrics.track_pitch_um = (missing): must be > 0 um with metrics.position_unit"}};
-  const fs::path cli = SMLC_CLI;
   for (const auto& [extra, want] : cases) {
     std::ofstream(dir_ / "bad.toml") << base_scenario(extra);
-    const std::string cmd =
-        "cd '" + dir_.string() + "' && '" + cli.string() + "' run bad.toml --out out 2>&1";
-    FILE* p = ::popen(cmd.c_str(), "r");
-    std::string out;
-    std::array<char, 4096> buf{};
-    while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-    const int st = ::pclose(p);
-    EXPECT_EQ(WIFEXITED(st) ? WEXITSTATUS(st) : -1, 2) << extra << out;
+    const auto [code, out] = smlc_test::run_cli("run bad.toml --out out", dir_);
+    EXPECT_EQ(code, 2) << extra << out;
     EXPECT_NE(out.find(want), std::string::npos) << "want: " << want << "\ngot: " << out;
     EXPECT_NE(out.find("nothing written"), std::string::npos) << out;
     EXPECT_FALSE(fs::exists(dir_ / "out")) << extra;

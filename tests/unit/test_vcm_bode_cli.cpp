@@ -1,12 +1,10 @@
 // `smlc bode --plant vcm` as DESIGN.md section 6 specifies it: flags, default grid, CSV columns,
 // unwrapped phase with its first point in (-360, 0], the resonance peaks, the PNG, exit codes.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <array>
 #include <cmath>
 #include <complex>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -14,6 +12,7 @@
 #include <tuple>
 #include <vector>
 
+#include "cli_run.hpp"
 #include "smlc/lti/lti.hpp"
 #include "smlc/plant/vcm.hpp"
 #include "smlc/scenario/run.hpp"
@@ -27,15 +26,8 @@ struct CliRun {
 };
 
 CliRun run(const std::string& args) {
-  const std::string cmd = std::string(SMLC_CLI) + " " + args + " 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return CliRun{-1, ""};
-  std::string out;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
-  const int st = ::pclose(p);
-  return CliRun{WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+  const smlc_test::CliResult r = smlc_test::run_shell("'" + std::string(SMLC_CLI) + "' " + args);
+  return CliRun{r.code, r.out};
 }
 
 struct Csv {

@@ -62,6 +62,9 @@ struct LearnedState {
 /// FNV-1a 64-bit hash of bytes.
 [[nodiscard]] std::uint64_t fnv1a64(std::string_view bytes) noexcept;
 
+/// A 64-bit value as 16 lower-case hex digits, as the state files write hashes.
+[[nodiscard]] std::string hex64(std::uint64_t v);
+
 /// The fingerprint of a configuration's gains (K, Lambda, Gamma, Q, KL, normalisation, sp/h to
 /// 12 significant digits so that it does not depend on T) and of a plant description.
 [[nodiscard]] std::uint64_t learned_state_fingerprint(const LearnedState& gains_and_plant);
