@@ -15,9 +15,31 @@ function(smlc_test_folder folder)
   target_compile_definitions(${target} PRIVATE
     SMLC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SMLC_BINARY_DIR="${PROJECT_BINARY_DIR}"
     SMLC_CLI="$<TARGET_FILE:smlc_cli>")
+  # One precompiled header of the third-party and standard headers every test folder includes
+  # (built once with the unit tests, reused by the other folders: their flags are the same).
+  # Measured on tests/unit/test_scenario_lti.cpp under the sanitizers: 13.6 s of CPU, 7.9 s with
+  # it; ~60 test files. Our own headers stay out of it: a change to one rebuilds only its users.
+  if(SMLC_TEST_PCH)
+    # GCC 12 then reports false -Wstringop-overflow errors on std::string concatenation
+    # ("specified bound between 9223372036854775810 and 18446744073709551615", in
+    # tests/unit/test_limits.cpp and test_vcm_bode_cli.cpp: the known false positives of GCC < 13
+    # in libstdc++'s char_traits): kept a warning in the tests, for that compiler only.
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+      target_compile_options(${target} PRIVATE -Wno-error=stringop-overflow)
+    endif()
+    if(folder STREQUAL "unit")
+      target_precompile_headers(${target} PRIVATE <gtest/gtest.h> <Eigen/Dense>
+                                <nlohmann/json.hpp> <algorithm> <cmath> <complex> <filesystem>
+                                <functional> <map> <optional> <string> <vector>)
+    else()
+      target_precompile_headers(${target} REUSE_FROM smlc_unit_tests)
+    endif()
+  endif()
   gtest_discover_tests(${target} PROPERTIES LABELS ${folder} DISCOVERY_TIMEOUT 60
                        ${ARGN})
 endfunction()
+
+option(SMLC_TEST_PCH "Build the test folders with a shared precompiled header" ON)
 
 smlc_test_folder(unit)
 option(SMLC_BUILD_ORACLE_TESTS "Build the SciPy/Octave oracle tests" ON)
@@ -51,7 +73,9 @@ endif()
 add_test(NAME docs_examples
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_examples.py ${PROJECT_SOURCE_DIR}
                  $<TARGET_FILE:smlc_cli>)
-set_tests_properties(docs_examples PROPERTIES LABELS docs TIMEOUT 600)
+# Label slow (30 s in the Release build, 86 s under the sanitizers): the Release build runs it;
+# the sanitizer build runs the CLI on every scenario file (Cli.EveryScenarioFileValidatesAndRuns).
+set_tests_properties(docs_examples PROPERTIES LABELS "docs;slow" TIMEOUT 600)
 
 # The Python module's pytest suite (issue 16): one ctest per python/tests/test_*.py, with the
 # module from the build tree, Debian's pytest, and a temporary folder of its own in the build

@@ -222,6 +222,13 @@ TEST(ConvergencePaper, SmallNConvergesAndLearnsMinusTheDisturbance) {
 // predicted rate. The rows of the faults suite (smlc faults --only analysis_large_basis) run the
 // prediction and the simulation; their windows and tolerances are stated there.
 TEST(ConvergencePaper, LargeBasisAt1HzPredictedFactorMatchesSimulatedDecay) {
+#ifdef SMLC_SANITIZE
+  // 11.6 s in the Release build, 83 s under the sanitizers (the eigenvalues of a 5010-state
+  // lifted loop at -O1): the Release build runs it; the sanitizer build runs the same analysis
+  // code on the paper's smaller bases (the other ConvergencePaper and ConvergenceStructured
+  // cases).
+  GTEST_SKIP() << "numerics checked in the Release build; too long under the sanitizers";
+#endif
   const std::vector<faults::FaultRow> rows = faults::large_basis_analysis();
   ASSERT_EQ(rows.size(), 2u);
   for (const faults::FaultRow& r : rows) {
