@@ -7,9 +7,11 @@
 #include <Eigen/Dense>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <utility>
+#include <vector>
 
 #include "smlc/kernel/lti_stepper.hpp"
 #include "smlc/kernel/pid.hpp"
@@ -189,6 +191,66 @@ TEST(Lanes, SmlcStepFixedMatchesStep) {
     expect_fixed_matches_step<true>(cfg, k, 3000);
     for (SmlcConfig& c : cfg) c.u_limit_a = 0.006;  // options on: the law tests them at run time
     expect_fixed_matches_step<false>(cfg, k, 3000);
+  }
+}
+
+// The lane step called from inside a target_clones function, as the batched loop calls it
+// (src/batch/lane_loop_body.hpp: AVX-512, AVX2 and baseline clones, flattened): lane l against
+// the scalar kernel, with NaN dropouts in some lanes only, so that the out-of-line mixed path
+// runs. That path is compiled for the baseline target; a 64-byte vector passed to it by value
+// from the AVX-512 clone arrived as garbage (zmm register against stack), and every lane
+// differed from the first mixed sample on. The clone that runs is the machine's (printed): the
+// ABI difference exists only for the AVX-512 one.
+__attribute__((target_clones("avx512f", "avx2", "default"), flatten)) void step_in_clone(
+    smlc::SlidingModeLearningController<L>& c, int samples, bool fixed, double* u, double* s,
+    smlc::StepStatus* status) {
+  for (int k = 0; k < samples; ++k) {
+    L e;
+    for (int l = 0; l < W; ++l) e.set(l, lane_error(k, l));
+    const auto r = fixed ? c.template step_fixed<4, true>(e) : c.step(e);
+    for (int l = 0; l < W; ++l) {
+      u[k * W + l] = r.u[l];
+      s[k * W + l] = r.s[l];
+      status[k * W + l] = r.status[l];
+    }
+  }
+}
+
+TEST(Lanes, SmlcStepFromAnAvx512CloneMatchesScalar) {
+  std::printf("clone: %s\n", __builtin_cpu_supports("avx512f") ? "avx512f"
+                             : __builtin_cpu_supports("avx2")  ? "avx2"
+                                                               : "default");
+  std::array<SmlcConfig, W> cfg;
+  for (int l = 0; l < W; ++l) {
+    cfg[l] = base_config();  // sp/h = 1.5: 4 active shape functions, the plain law
+    cfg[l].K *= 1.0 + 0.1 * l;
+  }
+  constexpr int kSamples = 3000;
+  for (const bool fixed : {false, true}) {
+    smlc::SlidingModeLearningController<L> lanes;
+    ASSERT_EQ(lanes.init_lanes(cfg, 1e-5), InitStatus::kOk);
+    ASSERT_EQ(lanes.fixed_active(), 4);
+    ASSERT_TRUE(lanes.plain_law());
+    std::vector<double> u(kSamples * W), s(kSamples * W);
+    std::vector<smlc::StepStatus> status(kSamples * W);
+    step_in_clone(lanes, kSamples, fixed, u.data(), s.data(), status.data());
+    std::array<smlc::SlidingModeLearningController<double>, W> one;
+    for (int l = 0; l < W; ++l) ASSERT_EQ(one[l].init(cfg[l], 1e-5), InitStatus::kOk);
+    int mixed = 0;
+    for (int k = 0; k < kSamples; ++k) {
+      int finite = 0;
+      for (int l = 0; l < W; ++l) {
+        const double e = lane_error(k, l);
+        finite += std::isfinite(e) ? 1 : 0;
+        const auto r = one[l].step(e);
+        const std::size_t i = static_cast<std::size_t>(k * W + l);
+        ASSERT_TRUE(same_bits(u[i], r.u)) << "step_fixed " << fixed << " k=" << k << " lane " << l;
+        ASSERT_TRUE(same_bits(s[i], r.s)) << "step_fixed " << fixed << " k=" << k << " lane " << l;
+        ASSERT_EQ(status[i], r.status) << "step_fixed " << fixed << " k=" << k << " lane " << l;
+      }
+      mixed += finite > 0 && finite < W;
+    }
+    EXPECT_GT(mixed, 0);  // the mixed path must have run
   }
 }
 

@@ -410,11 +410,17 @@ class SlidingModeLearningController {
   }
 
   // A lane sample where some lanes' inputs are finite and others not: the law with the
-  // non-finite lanes kept on the safe path. Out of line: it is the rare path.
+  // non-finite lanes kept on the safe path. Out of line: it is the rare path. Every vector
+  // argument by reference: this function is compiled for the translation unit's target while
+  // its callers may be AVX-512 clones (the batched loop's target_clones), and a 64-byte vector
+  // passed by value goes in a zmm register from an AVX-512 caller but on the stack to a
+  // baseline callee (the psABI note "parameters with 64-byte alignment"): the mask by value read
+  // garbage there and broke every lane from the first mixed sample on
+  // (Lanes.SmlcStepFromAnAvx512CloneMatchesScalar).
   template <int K, bool kPlain>
   [[gnu::noinline]] lanes::status_t<Scalar> step_mixed(const Vec& error_um, Vec& u_out, Vec* s_out,
                                                        Vec* w_out, const Window& now, const Vec& w,
-                                                       Mask finite) noexcept {
+                                                       const Mask& finite) noexcept {
     return step_law<K, kPlain, false>(error_um, u_out, s_out, w_out, now, w, finite);
   }
 
