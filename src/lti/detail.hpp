@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "smlc/lti/lti.hpp"
 
@@ -45,10 +46,18 @@ Vector poly_from_roots(const ComplexVector& r);
 std::complex<double> polyval(const Vector& p, std::complex<double> x);
 
 /// G(x) = c (x I - a)^-1 b + d for one input/output pair, on the balanced realisation.
+/// Exact structural reductions first: only the states that the input reaches and that reach the
+/// output are kept (the others contribute exactly zero), and those are ordered by the strongly
+/// connected components of A's sparsity graph, drivers first. A series connection (a loop
+/// P C z^-d) is then block lower-triangular and each point costs the dense solves of its
+/// diagonal blocks (a delay line: 1x1 each) plus one product with the strictly lower part,
+/// instead of one LU of the whole (x I - A). A system that is one component keeps its state
+/// order and is solved exactly as a dense LU with partial pivoting.
 struct SisoEvaluator {
-  Matrix a;
+  ComplexMatrix a;  ///< the kept states, permuted into blocks
   ComplexVector b, c;
   std::complex<double> d;
+  std::vector<Eigen::Index> block_start;  ///< block k: states block_start[k] .. [k+1]-1
   explicit SisoEvaluator(const StateSpace& sys, int input = 0, int output = 0);
   [[nodiscard]] std::complex<double> eval(std::complex<double> x) const;
 };

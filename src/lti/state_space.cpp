@@ -130,23 +130,143 @@ std::complex<double> polyval(const Vector& p, std::complex<double> x) {
   return y;
 }
 
+namespace {
+
+/// States reachable from `from` along edges j -> i where m(i, j) != 0 (forward: i is driven by j)
+/// or i -> j (backward: i drives j).
+std::vector<char> reach(const Matrix& m, std::vector<char> from, bool forward) {
+  const Eigen::Index n = m.rows();
+  std::vector<Eigen::Index> stack;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (from[static_cast<size_t>(i)]) stack.push_back(i);
+  }
+  while (!stack.empty()) {
+    const Eigen::Index j = stack.back();
+    stack.pop_back();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double e = forward ? m(i, j) : m(j, i);
+      if (e != 0.0 && !from[static_cast<size_t>(i)]) {
+        from[static_cast<size_t>(i)] = 1;
+        stack.push_back(i);
+      }
+    }
+  }
+  return from;
+}
+
+/// Strongly connected components of the graph i -> j for m(i, j) != 0 (i depends on j) over the
+/// states in `keep`, by Tarjan's algorithm without recursion. Components come out dependencies
+/// first (Tarjan emits a component after every component it reaches).
+std::vector<std::vector<Eigen::Index>> components(const Matrix& m,
+                                                  const std::vector<Eigen::Index>& keep) {
+  const auto n = static_cast<Eigen::Index>(keep.size());
+  constexpr Eigen::Index kUnseen = -1;
+  std::vector<Eigen::Index> index(keep.size(), kUnseen), low(keep.size(), 0), next(keep.size(), 0);
+  std::vector<char> on_stack(keep.size(), 0);
+  std::vector<Eigen::Index> stack, call;
+  std::vector<std::vector<Eigen::Index>> out;
+  Eigen::Index counter = 0;
+  const auto at = [](auto& v, Eigen::Index k) -> auto& { return v[static_cast<size_t>(k)]; };
+  for (Eigen::Index root = 0; root < n; ++root) {
+    if (at(index, root) != kUnseen) continue;
+    call.push_back(root);
+    at(index, root) = at(low, root) = counter++;
+    stack.push_back(root);
+    at(on_stack, root) = 1;
+    while (!call.empty()) {
+      const Eigen::Index v = call.back();
+      Eigen::Index& w = at(next, v);
+      if (w < n) {
+        const Eigen::Index u = w++;
+        if (u == v || m(at(keep, v), at(keep, u)) == 0.0) continue;
+        if (at(index, u) == kUnseen) {
+          at(index, u) = at(low, u) = counter++;
+          stack.push_back(u);
+          at(on_stack, u) = 1;
+          call.push_back(u);
+        } else if (at(on_stack, u)) {
+          at(low, v) = std::min(at(low, v), at(index, u));
+        }
+        continue;
+      }
+      call.pop_back();
+      if (!call.empty()) at(low, call.back()) = std::min(at(low, call.back()), at(low, v));
+      if (at(low, v) != at(index, v)) continue;
+      std::vector<Eigen::Index> comp;
+      Eigen::Index u = kUnseen;
+      do {
+        u = stack.back();
+        stack.pop_back();
+        at(on_stack, u) = 0;
+        comp.push_back(at(keep, u));
+      } while (u != v);
+      std::sort(comp.begin(), comp.end());  // a component keeps the system's state order
+      out.push_back(std::move(comp));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 SisoEvaluator::SisoEvaluator(const StateSpace& sys, int input, int output) {
   const Vector dscale = balance_scaling(sys.A());
-  a = dscale.cwiseInverse().asDiagonal() * sys.A() * dscale.asDiagonal();
-  b = (dscale.cwiseInverse().asDiagonal() * sys.B().col(input)).cast<std::complex<double>>();
-  c = (sys.C().row(output) * dscale.asDiagonal()).transpose().cast<std::complex<double>>();
+  const Matrix ab = dscale.cwiseInverse().asDiagonal() * sys.A() * dscale.asDiagonal();
+  const Vector bb = dscale.cwiseInverse().asDiagonal() * sys.B().col(input);
+  const Vector cb = (sys.C().row(output) * dscale.asDiagonal()).transpose();
   d = sys.D()(output, input);
+  const Eigen::Index n = ab.rows();
+  std::vector<char> driven(static_cast<size_t>(n)), seen(static_cast<size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    driven[static_cast<size_t>(i)] = bb(i) != 0.0;
+    seen[static_cast<size_t>(i)] = cb(i) != 0.0;
+  }
+  driven = reach(ab, driven, true);
+  seen = reach(ab, seen, false);
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (driven[static_cast<size_t>(i)] && seen[static_cast<size_t>(i)]) keep.push_back(i);
+  }
+  std::vector<Eigen::Index> order;
+  for (const auto& comp : components(ab, keep)) {
+    block_start.push_back(static_cast<Eigen::Index>(order.size()));
+    order.insert(order.end(), comp.begin(), comp.end());
+  }
+  const auto m = static_cast<Eigen::Index>(order.size());
+  block_start.push_back(m);
+  a.resize(m, m);
+  b.resize(m);
+  c.resize(m);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const Eigen::Index oi = order[static_cast<size_t>(i)];
+    for (Eigen::Index j = 0; j < m; ++j) a(i, j) = ab(oi, order[static_cast<size_t>(j)]);
+    b(i) = bb(oi);
+    c(i) = cb(oi);
+  }
 }
 
 std::complex<double> SisoEvaluator::eval(std::complex<double> x) const {
   const Eigen::Index n = a.rows();
   if (n == 0) return d;
-  // LU with partial pivoting of (x I - A) on the balanced realisation. (A Hessenberg reduction
-  // first would be O(n^2) per point, but its orthogonal mixing of the rigid-body Jordan block
-  // with the 1e5-scale Pade states costs five digits at 1 Hz on the VCM.)
-  Eigen::MatrixXcd m = -a.cast<std::complex<double>>();
-  m.diagonal().array() += x;
-  const Eigen::VectorXcd z = m.partialPivLu().solve(b);
+  // Block forward substitution on (x I - A) z = b, A block lower-triangular: block k solves
+  // (x I - A_kk) z_k = b_k + A_k,<k z_<k, by LU with partial pivoting on the balanced
+  // realisation. (A Hessenberg reduction of the whole would be O(n^2) per point too, but its
+  // orthogonal mixing of the rigid-body Jordan block with the 1e5-scale Pade states costs five
+  // digits at 1 Hz on the VCM; the permutation here mixes nothing.)
+  Eigen::VectorXcd z = b;
+  for (size_t k = 0; k + 1 < block_start.size(); ++k) {
+    const Eigen::Index s = block_start[k];
+    const Eigen::Index len = block_start[k + 1] - s;
+    if (s > 0) z.segment(s, len).noalias() += a.block(s, 0, len, s) * z.head(s);
+    if (len == 1) {
+      z(s) /= -a(s, s) + x;
+      continue;
+    }
+    Eigen::MatrixXcd m = -a.block(s, s, len, len);
+    m.diagonal().array() += x;
+    const Eigen::VectorXcd rhs = z.segment(s, len);
+    z.segment(s, len) = m.partialPivLu().solve(rhs);
+  }
   return (c.array() * z.array()).sum() + d;
 }
 

@@ -331,6 +331,69 @@ TEST(Analysis, MarginsOfADiscreteDelay) {
   EXPECT_NEAR(m.peak_sensitivity, 2.0, 1e-9);
 }
 
+// The evaluator solves a series connection block by block (its strongly connected components);
+// these two check that against routes that do not use it.
+TEST(FrequencyResponse, ALoopWithALongDelayIsTheProductOfItsFactors) {
+  // P: rigid body and two resonances, ZOH at 10 kHz (6 states); C: a lead-lag PID (2 states);
+  // z^-63 (63 states, the scenario's maximum sensor delay). The 71-state loop against the
+  // product of P and C evaluated alone and e^{-j w 63 T} in closed form.
+  const double t = 1e-4;
+  Matrix a = Matrix::Zero(6, 6);
+  a(0, 1) = 1.0;
+  const double wn[2] = {2 * M_PI * 3000.0, 2 * M_PI * 7000.0};
+  for (int r = 0; r < 2; ++r) {
+    a(2 + 2 * r, 3 + 2 * r) = 1.0;
+    a(3 + 2 * r, 2 + 2 * r) = -wn[r] * wn[r];
+    a(3 + 2 * r, 3 + 2 * r) = -2 * 0.02 * wn[r];
+  }
+  Matrix b(6, 1);
+  b << 0, 1.3e8, 0, 0.3 * wn[0] * wn[0], 0, 0.1 * wn[1] * wn[1];  // modes' DC gains 0.3, 0.1
+  Matrix c(1, 6);
+  c << 1, 0, 1, 0, 1, 0;
+  const StateSpace p = c2d(ss(a, b, c, Matrix::Zero(1, 1)), t);
+  const StateSpace k = ss(tf(vec({2e-4, -3.6e-4, 1.62e-4}), vec({1.0, -1.2, 0.2}), t));
+  const int delay = 63;
+  const StateSpace loop = series(series(p, discrete_delay(delay, t)), k);
+  ASSERT_EQ(loop.nstates(), 6 + delay + 2);
+  const Vector f = logspace_hz(1.0, 4999.0, 400);
+  const ComplexVector gl = frequency_response(loop, f);
+  const ComplexVector gp = frequency_response(p, f);
+  const ComplexVector gk = frequency_response(k, f);
+  double worst = 0.0;
+  for (Eigen::Index i = 0; i < f.size(); ++i) {
+    const cd z_d = std::polar(1.0, -2 * M_PI * f(i) * t * delay);
+    worst = std::max(worst, rel(gl(i), gp(i) * gk(i) * z_d));
+  }
+  // Tolerance: both routes are LU solves of well-conditioned blocks; the largest term is the
+  // plant's near its resonances (peaks 1/(2 zeta) = 25 times their DC gains): 1e-12 relative
+  // is 4500 eps, far below any error of ordering or blocking.
+  EXPECT_LT(worst, 1e-12);
+}
+
+TEST(FrequencyResponse, StatesTheInputDoesNotReachOrThatDoNotReachTheOutputDropOut) {
+  // G = 1/(z - 0.5) realised with two extra states: one the input does not reach, with its pole
+  // at z = -1, driving the kept state; one the output does not see. G is exactly 1/(z - 0.5), and
+  // finite at the Nyquist frequency, where the unreachable state's (z I - A) block is singular
+  // (a dense solve of the whole divides by zero there).
+  const double t = 1e-3;
+  Matrix a(3, 3);
+  a << 0.5, 0.3, 0.0,  // x0: the kept state, driven by x1
+      0.0, -1.0, 0.0,  // x1: not reached by the input, pole at -1
+      0.7, 0.0, 0.2;   // x2: driven by x0, not seen by the output
+  Matrix b(3, 1);
+  b << 1.0, 0.0, 1.0;
+  Matrix c(1, 3);
+  c << 1.0, 0.0, 0.0;
+  const StateSpace g = ss(a, b, c, Matrix::Zero(1, 1), t);
+  const Vector f = vec({0.0, 1.0, 100.0, 499.0, 500.0});
+  const ComplexVector h = frequency_response(g, f);
+  for (Eigen::Index i = 0; i < f.size(); ++i) {
+    const cd z = std::polar(1.0, 2 * M_PI * f(i) * t);
+    // Tolerance: one complex division each way: 4 eps.
+    EXPECT_LT(rel(h(i), 1.0 / (z - 0.5)), 4 * kEps) << "f = " << f(i);
+  }
+}
+
 TEST(Analysis, UnwrappedPhaseStartsInMinus360To0AndFollowsTheDelay) {
   // e^{-j w 0.01}: a coarse 5-point grid would alias; the system overload subdivides.
   const StateSpace d = discrete_delay(10, 1e-3);
