@@ -72,7 +72,16 @@ inline int smlc_loop_index(const Smlc& c) noexcept {
 // The loop compiled three times; the loader picks the best for the machine (ifunc). flatten:
 // the kernel's blocks inlined into each clone (else they would run their baseline code, and
 // the AVX-512 clone would gain nothing).
+// The sanitizer build checks memory and undefined behaviour, not the ISA paths (the Release
+// build's tests run the clones): there the loops are compiled once, at the baseline, and not
+// flattened. The same source with -ffp-contract=off gives the same bits either way; the three
+// flattened clones of its nine SMLC loops made the dense lane-loop file alone take 382 s of CPU to
+// compile under the sanitizers, the longest file of the test command.
+#if defined(SMLC_SANITIZE)
+#define SMLC_BATCH_CLONES
+#else
 #define SMLC_BATCH_CLONES __attribute__((target_clones("avx512f", "avx2", "default"), flatten))
+#endif
 
 // The SMLC loops of a plant kind P: advance<K> for K = 0..8, each a function of its own with
 // its clones (one function holding all nine loops compiled them worse: 67 to 80 ns per 8-lane

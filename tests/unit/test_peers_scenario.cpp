@@ -118,8 +118,6 @@ den = [1.0, 0.0]
 dt_s = 0.001
 [disturbance]
 f0_hz = 10.0
-[record]
-signals = ["e"]
 [controllers.base]
 type = "lti"
 design = "gain"
@@ -131,7 +129,7 @@ feedback = "base"
 TEST(PeerScenario, SummaryFactorIsTheirOwnAnalysisAndMatchesTheSimulatedDecay) {
   // Each peer tuned for 0.5 per period: the AFC on the 1 kHz VCM loop above (the bias and
   // harmonics 1, 2, 4), the RC on the delay loop; 24 periods of n = 100 samples.
-  for (const std::string& text : {kLoop + kPeers, kDelayLoop}) {
+  for (const std::string& text : {kLoop + kPeers, kDelayLoop + "[record]\nsignals = [\"e\"]\n"}) {
     const sc::LoadResult r = load(text, {"duration_periods=24"});
     ASSERT_TRUE(r.ok()) << r.problems_text();
     const sc::Scenario& s = *r.scenario;
@@ -300,26 +298,9 @@ sp_over_h = 1.5
 }
 
 TEST(Compare, RepetitiveWithExactPeriodAndQOneReachesMachinePrecision) {
-  // P = z^-1 under C = 0.5 (T = 0.5 z^-1 / (1 + 0.5 z^-1) from w to -e, |z T| in [2/3, 2] with
-  // phase within 30 deg: Q = 1 admissible), Eq. (23) at 10 Hz, N = 100, noise-free.
-  const sc::LoadResult r = load(R"(name = "q1"
-sample_rate_hz = 1000.0
-duration_periods = 60
-[plant]
-type = "tf"
-num = [1.0]
-den = [1.0, 0.0]
-dt_s = 0.001
-[disturbance]
-f0_hz = 10.0
-[controllers.base]
-type = "lti"
-design = "gain"
-k = 0.5
-[controllers.rc]
-feedback = "base"
-q_half_order = 0
-)");
+  // kDelayLoop: P = z^-1 under C = 0.5 (T = 0.5 z^-1 / (1 + 0.5 z^-1) from w to -e, |z T| in
+  // [2/3, 2] with phase within 30 deg: Q = 1 admissible), Eq. (23) at 10 Hz, N = 100.
+  const sc::LoadResult r = load(kDelayLoop + "q_half_order = 0\n", {"duration_periods=60"});
   ASSERT_TRUE(r.ok()) << r.problems_text();
   EXPECT_EQ(named(*r.scenario, "rc").rc.q_half_order, 0);
   sc::CompareOptions o;
