@@ -104,5 +104,8 @@ void read_peer_controller(LoaderAccess& L, ControllerConfig& c, const Scenario& 
 /// stability on the loop (when `check_stability`); needs the controllers' feedback checked
 /// (check_feedback_blocks).
 void resolve_peers(LoaderAccess& L, Scenario& s, bool check_stability);
+/// smlc* with target_factor: K_L tuned by the SMLC's own convergence analysis (the rule at the
+/// definition); a warning when the target is not reached, an error when no K_L tried converges.
+void resolve_smlc_gain(LoaderAccess& L, Scenario& s);
 
 }  // namespace smlc::scenario::detail

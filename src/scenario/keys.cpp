@@ -389,6 +389,11 @@ std::vector<KeySpec> build_table() {
                  "phi of sat(s/phi) instead of sgn(s) (0 = sgn, the paper's law)", 0});
     k.push_back({key("leakage_per_s"), T::kFloat, "1/s", "0",
                  "coefficient leakage sigma (0 = none, the paper's law)", 0});
+    k.push_back({key("target_factor"), T::kFloat, "-", "none (K_L as given)",
+                 "given: K_L is tuned by the SMLC's own convergence analysis on the grid "
+                 "KL 2^(k/2) from the KL given: the first K_L whose predicted factor per period "
+                 "is at most this, else the fastest found (docs/controllers.md section 4)",
+                 0, 1, true});
   };
   common("controllers.<pd*>.");
   common("controllers.<smlc*>.");

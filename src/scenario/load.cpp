@@ -104,6 +104,7 @@ std::optional<Scenario> build(Loader& L, const LoadOptions& options, const std::
   {
     detail::Access access(L);  // rc*, afc*: their tuning and check on the loop (load_peers.cpp)
     detail::resolve_peers(access, s, options.check_closed_loop);
+    detail::resolve_smlc_gain(access, s);  // smlc* with target_factor
   }
   if (std::any_of(L.problems.begin(), L.problems.end(),
                   [](const ScenarioProblem& p) { return p.is_error(); })) {

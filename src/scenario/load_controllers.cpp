@@ -94,6 +94,10 @@ ControllerConfig build_controller(Loader& L, const std::string& name, const Scen
                                                              std::numeric_limits<int>::max()));
   k.boundary_layer = L.num(pre + "boundary_layer", 0.0);
   k.leakage_per_s = L.num(pre + "leakage_per_s", 0.0);
+  if (L.given(pre + "target_factor")) {
+    c.tune_kl = true;
+    c.target_factor = L.num(pre + "target_factor", 0.5);
+  }
   k.u_limit_a = limit;
   k.allow_undersampled_basis = s.allow_undersampled_basis;
   return c;

@@ -4,14 +4,17 @@
 // its gains tuned by its own analysis when they are not given.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <set>
 
 #include "detail.hpp"
 #include "smlc/analysis/afc.hpp"
+#include "smlc/analysis/convergence.hpp"
 #include "smlc/analysis/repetitive.hpp"
 #include "smlc/control/validate_peers.hpp"
 #include "smlc/scenario/keys.hpp"
+#include "smlc/scenario/run.hpp"
 
 namespace smlc::scenario {
 
@@ -364,6 +367,83 @@ void resolve_peers(LoaderAccess& L, Scenario& s, bool check_stability) {
       }
     } catch (const std::exception& e) {
       L.add(key, "", std::string("the AFC cannot be tuned or analysed on this loop: ") + e.what());
+    }
+  }
+}
+
+// The rule (docs/controllers.md section 4): the predicted factor per period of the Q = 0
+// linearisation (analyze_convergence, the number in summary.json), on the grid KL 2^(k/2)
+// anchored at the KL given. If KL meets the target, K_L is lowered while it still does (the
+// smallest grid K_L that meets it). If KL is slower, K_L is walked up while the factor falls,
+// else down while it falls (down first while the loop diverges), stopping at the first K_L
+// that meets the target, else keeping the fastest found. At most kSteps analyses a walk.
+void resolve_smlc_gain(LoaderAccess& L, Scenario& s) {
+  constexpr int kSteps = 12;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  for (ControllerConfig& c : s.controllers) {
+    if (!c.learning || c.is_peer() || !c.tune_kl) continue;
+    const std::string key = "controllers." + c.name + ".target_factor";
+    const double target = c.target_factor;
+    std::string last_error;
+    // The factor per period at K_L, +inf when it diverges or is not determined.
+    const auto factor = [&](double kl) {
+      ControllerConfig t = c;
+      t.smlc.KL = kl;
+      try {
+        const analysis::ConvergenceReport r =
+            analysis::analyze_convergence(convergence_inputs(s, t));
+        if (r.verdict == analysis::Verdict::kConverges) return r.exact.factor_per_period;
+        last_error = "K_L = " + format_value(kl) + ": " + analysis::to_string(r.verdict);
+      } catch (const std::exception& e) {
+        last_error = "K_L = " + format_value(kl) + ": " + e.what();
+      }
+      return kInf;
+    };
+    const double kl0 = c.smlc.KL;
+    const double ratio = std::sqrt(2.0);
+    double best_kl = kl0;
+    double best = factor(kl0);
+    if (best <= target) {
+      for (int i = 0; i < kSteps; ++i) {
+        const double f = factor(best_kl / ratio);
+        if (!(f <= target)) break;
+        best_kl /= ratio;
+        best = f;
+      }
+    }
+    // Up, then down if up did not help; only down from a diverging KL.
+    const bool converges_at_start = std::isfinite(best);
+    for (const double step : {ratio, 1.0 / ratio}) {
+      if (best <= target || (!converges_at_start && step > 1.0)) continue;
+      double kl = kl0;
+      bool moved = false;
+      for (int i = 0; i < kSteps && best > target; ++i) {
+        kl *= step;
+        const double f = factor(kl);
+        if (std::isfinite(best) && !(f < best)) break;
+        if (f < best) {
+          best = f;
+          best_kl = kl;
+          moved = true;
+        }
+      }
+      if (moved) break;
+    }
+    if (!std::isfinite(best)) {
+      L.add(key, format_value(target),
+            "no K_L tried (KL = " + format_value(kl0) + " down to 2^-" +
+                std::to_string(kSteps / 2) + " of it) converges by the SMLC's analysis (last: " +
+                last_error + "): give KL without target_factor, or change the loop");
+      continue;
+    }
+    c.smlc.KL = best_kl;
+    if (best > target) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "not reached: the fastest K_L found, %.6g A/um, gives %.6g per period by the "
+                    "SMLC's analysis (tuned from KL = %.6g)",
+                    best_kl, best, kl0);
+      L.add(key, format_value(target), buf, Problem::Severity::kWarning);
     }
   }
 }

@@ -77,10 +77,13 @@ TEST_F(CliPeers, CompareWritesItsFilesAndRefusesUnknownControllers) {
 
 TEST_F(CliPeers, CompareOverIeejCasesHasACaseColumnAndATableOverTheCases) {
   // --cases is --all-cases on a subset (the same code path); two cases of 8 revolutions, no
-  // timing loop: about a second.
+  // timing loop, the SMLC's K_L tuning started at its result on these cases (12800: three
+  // analyses instead of ten): a few seconds.
   const std::string ieej = std::string(SMLC_SOURCE_DIR) + "/scenarios/compare/ieej_compare.toml";
-  Result r =
-      run("compare '" + ieej + "' --cases 1,2 --set duration_periods=8 --no-timing --out z", dir_);
+  Result r = run("compare '" + ieej +
+                     "' --cases 1,2 --set duration_periods=8 --set controllers.smlc.KL=12800 "
+                     "--no-timing --out z",
+                 dir_);
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("case 1: smlc compare ieej_compare"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("case 2: smlc compare ieej_compare"), std::string::npos) << r.out;

@@ -4,10 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "period_bin.hpp"
+#include "smlc/analysis/convergence.hpp"
+#include "smlc/control/problem.hpp"
 #include "smlc/io/results.hpp"
 #include "smlc/scenario/compare.hpp"
 #include "smlc/scenario/run.hpp"
@@ -314,6 +317,73 @@ TEST(Compare, RepetitiveWithExactPeriodAndQOneReachesMachinePrecision) {
   // Machine precision: the kernel test's rounding floor is 1.8e-13 of period 1 (test_repetitive).
   EXPECT_LT(*rc.residual_rms_um, 1e-12 * first);
   EXPECT_LE(*rc.periods_to_1pct, 12);  // tuned for 0.5 per period: 1 % in about 7
+}
+
+// smlc* with target_factor: K_L tuned by the SMLC's own analysis (resolve_smlc_gain), on the
+// 1 kHz VCM comparison loop, whose SMLC (N = 10, K_L = 245 by hand) is predicted at 0.514.
+double smlc_factor(const sc::Scenario& s, double kl) {
+  sc::ControllerConfig c = named(s, "smlc");
+  c.smlc.KL = kl;
+  const auto r = smlc::analysis::analyze_convergence(sc::convergence_inputs(s, c));
+  return r.verdict == smlc::analysis::Verdict::kConverges ? r.exact.factor_per_period
+                                                          : std::numeric_limits<double>::infinity();
+}
+
+sc::LoadResult load_vcm_1khz(std::vector<std::string> sets) {
+  sc::LoadOptions o;
+  o.overrides = std::move(sets);
+  return sc::load_scenario(std::string(SMLC_SOURCE_DIR) + "/scenarios/compare/vcm_1khz.toml", o);
+}
+
+TEST(SmlcTuning, TheWalkOnTheGridStopsAtTheFirstKlThatMeetsTheTarget) {
+  // The factor against K_L on this loop (smlc analyze): 0.97 at 30, 0.72 at 180, 0.51 at 245,
+  // 0.38 at 300, 0.61 at 490, divergent from about 980: a sharp minimum.
+  const double r2 = std::sqrt(2.0);
+  struct Start {
+    double kl;
+    double before;  // the grid neighbour the walk came from, which does not meet the target
+  };
+  for (const Start st : {Start{245.0, 1 / r2}, Start{40.0, 1 / r2}, Start{5000.0, r2}}) {
+    const sc::LoadResult r = load_vcm_1khz(
+        {"controllers.smlc.KL=" + std::to_string(st.kl), "controllers.smlc.target_factor=0.5"});
+    ASSERT_TRUE(r.ok()) << r.problems_text();
+    for (const auto& p : r.problems) EXPECT_FALSE(p.is_error()) << p.to_string();
+    const sc::ControllerConfig& c = named(*r.scenario, "smlc");
+    EXPECT_TRUE(c.tune_kl);
+    const double kl = c.smlc.KL;
+    // On the grid start 2^(k/2) (rounding of the products: 1e-9).
+    const double k = 2 * std::log2(kl / st.kl);
+    EXPECT_NEAR(k, std::round(k), 1e-9) << "KL = " << kl;
+    EXPECT_LE(smlc_factor(*r.scenario, kl), 0.5) << "start " << st.kl;
+    EXPECT_GT(smlc_factor(*r.scenario, kl * st.before), 0.5) << "start " << st.kl;
+  }
+}
+
+TEST(SmlcTuning, AnUnreachableTargetKeepsTheFastestAndWarns) {
+  const sc::LoadResult r =
+      load_vcm_1khz({"controllers.smlc.KL=245", "controllers.smlc.target_factor=0.01"});
+  ASSERT_TRUE(r.ok()) << r.problems_text();
+  const double kl = named(*r.scenario, "smlc").smlc.KL;
+  const double f = smlc_factor(*r.scenario, kl);
+  EXPECT_GT(f, 0.01);
+  // The walk stopped where the factor stopped falling, both ways on the grid.
+  EXPECT_LT(f, smlc_factor(*r.scenario, kl * std::sqrt(2.0)));
+  EXPECT_LT(f, smlc_factor(*r.scenario, kl / std::sqrt(2.0)));
+  bool warned = false;
+  for (const auto& p : r.problems) {
+    warned = warned || (!p.is_error() && p.problem.key == "controllers.smlc.target_factor" &&
+                        p.to_string().find("not reached") != std::string::npos);
+  }
+  EXPECT_TRUE(warned) << r.problems_text();
+}
+
+TEST(SmlcTuning, NoConvergentKlIsAnErrorAtTheKey) {
+  // K_L = 1e15: 2^-6 of it is still far above the divergence limit (about 1000).
+  const sc::LoadResult r =
+      load_vcm_1khz({"controllers.smlc.KL=1e15", "controllers.smlc.target_factor=0.5"});
+  EXPECT_FALSE(r.ok());
+  EXPECT_TRUE(has_problem(r, "controllers.smlc.target_factor", "no K_L tried"))
+      << r.problems_text();
 }
 
 }  // namespace

@@ -165,7 +165,9 @@ struct ControllerConfig {
   std::string peer;
   RepetitiveConfig rc{};
   AfcConfig afc{};
-  double target_factor = 0.5;  ///< the tuning's per-period target (rc*, afc*)
+  double target_factor = 0.5;  ///< the tuning's per-period target (rc*, afc*; smlc* if tune_kl)
+  /// smlc* with target_factor given: K_L was tuned by its own analysis (resolve_smlc_gain).
+  bool tune_kl = false;
   [[nodiscard]] bool is_peer() const noexcept { return !peer.empty(); }
   [[nodiscard]] bool is_lti() const noexcept { return type == "lti"; }
   [[nodiscard]] bool is_plugin() const noexcept { return learning && !feedback.empty(); }
