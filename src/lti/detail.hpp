@@ -50,14 +50,20 @@ std::complex<double> polyval(const Vector& p, std::complex<double> x);
 /// output are kept (the others contribute exactly zero), and those are ordered by the strongly
 /// connected components of A's sparsity graph, drivers first. A series connection (a loop
 /// P C z^-d) is then block lower-triangular and each point costs the dense solves of its
-/// diagonal blocks (a delay line: 1x1 each) plus one product with the strictly lower part,
-/// instead of one LU of the whole (x I - A). A system that is one component keeps its state
-/// order and is solved exactly as a dense LU with partial pivoting.
+/// diagonal blocks (a delay line: 1x1 each) plus the nonzero couplings below them, instead of
+/// one LU of the whole (x I - A). A system that is one component keeps its state order and is
+/// solved exactly as a dense LU with partial pivoting.
 struct SisoEvaluator {
-  ComplexMatrix a;  ///< the kept states, permuted into blocks
+  Matrix a;  ///< the kept states, permuted into blocks
   ComplexVector b, c;
   std::complex<double> d;
   std::vector<Eigen::Index> block_start;  ///< block k: states block_start[k] .. [k+1]-1
+  struct Coupling {
+    Eigen::Index row, col;  ///< a(row, col) != 0, col in an earlier block than row
+    double value;
+  };
+  std::vector<Coupling> lower;          ///< the couplings into block k's rows, block by block
+  std::vector<std::size_t> lower_start;  ///< block k's: lower[lower_start[k] .. [k+1]-1]
   explicit SisoEvaluator(const StateSpace& sys, int input = 0, int output = 0);
   [[nodiscard]] std::complex<double> eval(std::complex<double> x) const;
 };

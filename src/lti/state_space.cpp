@@ -243,13 +243,22 @@ SisoEvaluator::SisoEvaluator(const StateSpace& sys, int input, int output) {
     b(i) = bb(oi);
     c(i) = cb(oi);
   }
+  for (size_t k = 0; k + 1 < block_start.size(); ++k) {
+    lower_start.push_back(lower.size());
+    for (Eigen::Index i = block_start[k]; i < block_start[k + 1]; ++i) {
+      for (Eigen::Index j = 0; j < block_start[k]; ++j) {
+        if (a(i, j) != 0.0) lower.push_back({i, j, a(i, j)});
+      }
+    }
+  }
+  lower_start.push_back(lower.size());
 }
 
 std::complex<double> SisoEvaluator::eval(std::complex<double> x) const {
   const Eigen::Index n = a.rows();
   if (n == 0) return d;
   // Block forward substitution on (x I - A) z = b, A block lower-triangular: block k solves
-  // (x I - A_kk) z_k = b_k + A_k,<k z_<k, by LU with partial pivoting on the balanced
+  // (x I - A_kk) z_k = b_k + A_k,<k z_<k (the nonzero couplings only), by LU with partial pivoting on the balanced
   // realisation. (A Hessenberg reduction of the whole would be O(n^2) per point too, but its
   // orthogonal mixing of the rigid-body Jordan block with the 1e5-scale Pade states costs five
   // digits at 1 Hz on the VCM; the permutation here mixes nothing.)
@@ -257,12 +266,14 @@ std::complex<double> SisoEvaluator::eval(std::complex<double> x) const {
   for (size_t k = 0; k + 1 < block_start.size(); ++k) {
     const Eigen::Index s = block_start[k];
     const Eigen::Index len = block_start[k + 1] - s;
-    if (s > 0) z.segment(s, len).noalias() += a.block(s, 0, len, s) * z.head(s);
+    for (size_t q = lower_start[k]; q < lower_start[k + 1]; ++q) {
+      z(lower[q].row) += lower[q].value * z(lower[q].col);
+    }
     if (len == 1) {
-      z(s) /= -a(s, s) + x;
+      z(s) /= x - a(s, s);
       continue;
     }
-    Eigen::MatrixXcd m = -a.block(s, s, len, len);
+    Eigen::MatrixXcd m = -a.block(s, s, len, len).cast<std::complex<double>>();
     m.diagonal().array() += x;
     const Eigen::VectorXcd rhs = z.segment(s, len);
     z.segment(s, len) = m.partialPivLu().solve(rhs);
