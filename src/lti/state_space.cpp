@@ -258,10 +258,10 @@ std::complex<double> SisoEvaluator::eval(std::complex<double> x) const {
   const Eigen::Index n = a.rows();
   if (n == 0) return d;
   // Block forward substitution on (x I - A) z = b, A block lower-triangular: block k solves
-  // (x I - A_kk) z_k = b_k + A_k,<k z_<k (the nonzero couplings only), by LU with partial pivoting on the balanced
-  // realisation. (A Hessenberg reduction of the whole would be O(n^2) per point too, but its
-  // orthogonal mixing of the rigid-body Jordan block with the 1e5-scale Pade states costs five
-  // digits at 1 Hz on the VCM; the permutation here mixes nothing.)
+  // (x I - A_kk) z_k = b_k + A_k,<k z_<k (the nonzero couplings only), by LU with partial pivoting
+  // on the balanced realisation. (A Hessenberg reduction of the whole would be O(n^2) per point
+  // too, but its orthogonal mixing of the rigid-body Jordan block with the 1e5-scale Pade states
+  // costs five digits at 1 Hz on the VCM; the permutation here mixes nothing.)
   Eigen::VectorXcd z = b;
   for (size_t k = 0; k + 1 < block_start.size(); ++k) {
     const Eigen::Index s = block_start[k];
