@@ -97,6 +97,11 @@ ControllerConfig build_controller(Loader& L, const std::string& name, const Scen
   if (L.given(pre + "target_factor")) {
     c.tune_kl = true;
     c.target_factor = L.num(pre + "target_factor", 0.5);
+    if (L.usable(pre + "KL") && !(k.KL > 0)) {  // the tuning's grid is KL 2^(k/2)
+      L.add(pre + "target_factor", L.shown(pre + "target_factor"),
+            "tunes K_L from the KL given, which must then be > 0 (KL = " + L.shown(pre + "KL") +
+                ": no learning)");
+    }
   }
   k.u_limit_a = limit;
   k.allow_undersampled_basis = s.allow_undersampled_basis;

@@ -377,6 +377,15 @@ TEST(SmlcTuning, AnUnreachableTargetKeepsTheFastestAndWarns) {
   EXPECT_TRUE(warned) << r.problems_text();
 }
 
+TEST(SmlcTuning, NeedsAPositiveKlToStartFrom) {
+  // KL = 0 is no learning: its factor is the feedback's alone, and the grid 0 2^(k/2) is 0.
+  const sc::LoadResult r =
+      load_vcm_1khz({"controllers.smlc.KL=0", "controllers.smlc.target_factor=0.5"});
+  EXPECT_FALSE(r.ok());
+  EXPECT_TRUE(has_problem(r, "controllers.smlc.target_factor", "must then be > 0"))
+      << r.problems_text();
+}
+
 TEST(SmlcTuning, NoConvergentKlIsAnErrorAtTheKey) {
   // K_L = 1e15: 2^-6 of it is still far above the divergence limit (about 1000).
   const sc::LoadResult r =
