@@ -62,7 +62,7 @@ struct SisoEvaluator {
     Eigen::Index row, col;  ///< a(row, col) != 0, col in an earlier block than row
     double value;
   };
-  std::vector<Coupling> lower;          ///< the couplings into block k's rows, block by block
+  std::vector<Coupling> lower;           ///< the couplings into block k's rows, block by block
   std::vector<std::size_t> lower_start;  ///< block k's: lower[lower_start[k] .. [k+1]-1]
   explicit SisoEvaluator(const StateSpace& sys, int input = 0, int output = 0);
   [[nodiscard]] std::complex<double> eval(std::complex<double> x) const;
