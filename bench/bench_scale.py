@@ -6,7 +6,11 @@ MPI ranks, each with its ratio to the single loop, measured in this one run.
 Two tables:
 1. Google Benchmark medians (the 7 repetitions the benchmarks set): BM_ClosedLoopSmlc (the single loop, samples/s),
    BM_BatchedSmlc/1 and /2 (the batched engine on 1 and 2 threads, simulation-samples/s: the
-   same workload per lane). The ratio is to BM_ClosedLoopSmlc.
+   same workload per lane). The ratio is to BM_ClosedLoopSmlc, in CPU time for the one-thread
+   rows (BM_ClosedLoopSmlc's own rate is CPU time), in wall time for /2. BM_BatchedSmlc/1 is
+   run once more for each lower version of the batched loop the machine can run
+   (SMLC_BATCH_ISA=avx2, =x86-64): on an AVX-512 machine, the AVX2 row is the AVX2 version's
+   speed on this core, the nearest this machine gives to "on AVX2".
 2. The 64-run sweep, runs/s of the whole command's wall time and runs per CPU-second (user +
    system, the MPI ranks included), medians of 3 repetitions (process start, loading,
    convergence analysis, runs, table; mpirun's start included for the MPI rows): one process
@@ -34,18 +38,36 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
 
-def medians(bench):
-    out = subprocess.run(
-        [bench, "--benchmark_filter=^(BM_ClosedLoopSmlc|BM_BatchedSmlc)(/|$)",
-         "--benchmark_format=json"], check=True, capture_output=True, text=True).stdout
+def medians(bench, pattern="^(BM_ClosedLoopSmlc|BM_BatchedSmlc)(/|$)", isa_env=None):
+    """Median rates by benchmark name: (items/s as reported, items per CPU second), and the
+    label (the batched loop's version)."""
+    env = dict(os.environ)
+    if isa_env:
+        env["SMLC_BATCH_ISA"] = isa_env
+    out = subprocess.run([bench, "--benchmark_filter=" + pattern, "--benchmark_format=json"],
+                         check=True, capture_output=True, text=True, env=env).stdout
     rates, isa = {}, ""
     for b in json.loads(out)["benchmarks"]:
         if b.get("aggregate_name") == "median":
             # the benchmarks set their own repetitions (7): "BM_BatchedSmlc/1/repeats:7/..."
             name = "/".join(p for p in b["run_name"].split("/") if not p.startswith("repeats:"))
-            rates[name] = b["items_per_second"]
+            reported = b["items_per_second"]
+            # UseRealTime benchmarks report items per wall second; per CPU second from the times
+            cpu = reported * b["real_time"] / b["cpu_time"] if "real_time" in name else reported
+            rates[name] = (reported, cpu)
             isa = b.get("label", isa) or isa
     return rates, isa
+
+
+def cpu_flags():
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("flags"):
+                    return set(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return set()
 
 
 def mpi_env():
@@ -93,17 +115,35 @@ def main():
     cores = os.cpu_count() or 1
 
     rates, isa = medians(bench)
-    single = rates["BM_ClosedLoopSmlc"]
+    single = rates["BM_ClosedLoopSmlc"][1]
+    flags = cpu_flags()
     print("instruction set of the batched loop: %s (chosen at run time; the rest of the build "
-          "is generic x86-64); %d cores" % (isa, cores))
+          "is generic x86-64); %d cores; the CPU has %s" %
+          (isa, cores, ", ".join(f for f in ("avx512f", "avx2", "fma") if f in flags) or
+           "none of avx512f, avx2"))
     print()
-    print("| engine | samples/s (median of 7) | ratio to the single loop |")
-    print("|---|---:|---:|")
-    print("| single loop (BM_ClosedLoopSmlc) | %.3g | 1 |" % single)
-    for name, label in (("BM_BatchedSmlc/1/real_time", "batched, 1 thread (per core)"),
-                        ("BM_BatchedSmlc/2/real_time", "batched, 2 threads (all cores)")):
-        if name in rates:
-            print("| %s (%s) | %.3g | %.2f |" % (label, name, rates[name], rates[name] / single))
+    print("| engine | samples/s (median of 7) | per CPU-second | ratio to the single loop |")
+    print("|---|---:|---:|---:|")
+    print("| single loop (BM_ClosedLoopSmlc) | %.3g | %.3g | 1 |" % (single, single))
+    one = "BM_BatchedSmlc/1/real_time"
+    rows = [(one, "batched, 1 thread (per core), %s" % isa, rates, True),
+            ("BM_BatchedSmlc/2/real_time", "batched, 2 threads (all cores), %s" % isa, rates,
+             False)]
+    # The lower versions of the loop on this core (SMLC_BATCH_ISA), after the default's run.
+    for lower, flag in (("avx2", "avx2"), ("x86-64", None)):
+        if lower != isa and (flag is None or flag in flags) and one in rates:
+            r, _ = medians(bench, "^BM_BatchedSmlc/1(/|$)", lower)
+            rows.insert(len(rows) - 1, (one, "batched, 1 thread, %s version (SMLC_BATCH_ISA=%s)"
+                                        % (lower, lower), r, True))
+    for name, label, r, per_cpu in rows:
+        if name in r:
+            reported, cpu = r[name]
+            ratio = (cpu if per_cpu else reported) / single
+            print("| %s (%s) | %.3g | %s | %.2f |" % (label, name, reported,
+                                                     "%.3g" % cpu if per_cpu else "-", ratio))
+    print()
+    print("ratio: per CPU-second for the one-thread rows (as BM_ClosedLoopSmlc's rate), wall "
+          "time for the two-thread row (its CPU time counts the main thread only)")
 
     base = [smlc, "sweep", scenario, "--vary", "seed=1:64", "--set", "sensor.noise_std_um=0.05",
             "--no-plot", "--out", "out"]

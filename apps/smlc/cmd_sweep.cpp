@@ -65,6 +65,15 @@ void add_sweep_command(CLI::App& app) {
     } catch (const std::invalid_argument& e) {
       throw CliExit(2, std::string("smlc sweep: ") + e.what());
     }
+    // The batched loop's version asked for by the environment (docs/scenario.md), checked
+    // before any run rather than by the first batch.
+    if (const char* isa = std::getenv("SMLC_BATCH_ISA");
+        !opt->no_batch && isa != nullptr && *isa != '\0' && !batch::batch_isa_supported(isa)) {
+      throw CliExit(2, std::string("smlc sweep: SMLC_BATCH_ISA = '") + isa +
+                           "': not a version of the batched loop this machine runs (one of "
+                           "avx512f, avx2, x86-64, up to its own: " +
+                           batch::batch_isa() + "), nothing written");
+    }
     // The file is read once (a FIFO has one reading): the check here and every grid point
     // load from the same text.
     scenario::LoadOptions lo;

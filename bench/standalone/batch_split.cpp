@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <ctime>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "lane_loop.hpp"
@@ -79,6 +80,11 @@ batch::BatchSpec workload(std::int64_t ticks) {  // BM_BatchedSmlc's, on one thr
 
 int main() {
   const StateSpace ss = vcm_discrete(100e3);
+  // The loop's version run_batch would pick (SMLC_BATCH_ISA, else the machine's best).
+  const std::string isa_name = batch::batch_isa();
+  const Isa isa = isa_name == "avx512f" ? Isa::kAvx512
+                  : isa_name == "avx2"  ? Isa::kAvx2
+                                        : Isa::kBaseline;
   ModalForm<8> f;
   if (!modal_form(ss, f).ok) return 1;
   {
@@ -96,7 +102,7 @@ int main() {
                              [&] {
                                for (int b = 0; b < 200; ++b) {
                                  BlockAccount acc;
-                                 advance_block(*g, n, io, acc);
+                                 advance_block(*g, n, io, acc, isa);
                                }
                              }) /
                      (200.0 * n);

@@ -3,14 +3,17 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <type_traits>
 
@@ -32,7 +35,12 @@ using detail::Pid;
 using detail::Smlc;
 using detail::W;
 using Form = ModalForm<8>;
-constexpr std::int64_t kBlock = 1024;
+// Ticks per block. The block's lane buffers (input, measurement, reference, e, u: 64 bytes a
+// tick each) are 80 KiB at 256 ticks, where 1024 (the single simulator's block) made 320 KiB
+// that a consumer of on_block writing elsewhere pushed out of the cache between blocks
+// (BM_BatchedSmlc/1, same run: 256 ticks 2.8x the single loop, 128 2.7x, 512 2.3x, 1024 2.6x).
+// The bits do not depend on it (the tests compare with the simulator's 1024-tick blocks).
+constexpr std::int64_t kBlock = 256;
 constexpr double kNoBound = std::numeric_limits<double>::max();
 
 // W Eigen matrices seen as one matrix of lanes (for DiscreteLtiStepper<L>::init).
@@ -47,23 +55,39 @@ struct LanePack {
   }
 };
 
-// Per-lane generators of one signal; a signal without noise is the same for every seed and is
-// generated once for the group.
+// Whether a signal is the same for every seed: no noise (shaped noise draws from the seed too).
+bool seed_free(const SignalSpec& spec) { return spec.noises.empty() && spec.shaped.empty(); }
+
+// Per-lane generators of one signal. A signal without noise is the same for every seed: it is
+// generated once for the group, by a copy of the batch's generator `shared` (its tables built
+// once per batch, not once per group); a signal without any component is 0, written once.
 struct LaneSignal {
   std::vector<SignalGenerator> gen;
   std::vector<double> buf;
+  bool zero = false;
+  bool written = false;
 
   LaneSignal(const SignalSpec& spec, double fs, const std::array<std::uint64_t, W>& seeds,
-             const char* name)
+             const char* name, const SignalGenerator* shared)
       : buf(static_cast<std::size_t>(kBlock)) {
-    // (Shaped noise draws from the seed too: only a signal without either is shared.)
-    const int count = spec.noises.empty() && spec.shaped.empty() ? 1 : W;
+    if (shared != nullptr) {
+      zero = shared->empty();
+      if (!zero) gen.push_back(*shared);
+      return;
+    }
+    const int count = seed_free(spec) ? 1 : W;
     for (int l = 0; l < count; ++l) {
       gen.emplace_back(spec, fs, seeds[static_cast<std::size_t>(l)], name);
     }
   }
   void fill(std::int64_t n, L* out) {
     const auto sz = static_cast<std::size_t>(n);
+    if (zero) {
+      // The first block is the longest: later blocks read inside what it wrote.
+      if (!written) std::fill(out, out + sz, L(0.0));
+      written = true;
+      return;
+    }
     if (gen.size() == 1) {
       gen[0].fill(std::span<double>(buf.data(), sz));
       for (std::size_t i = 0; i < sz; ++i) out[i] = L(buf[i]);
@@ -84,18 +108,20 @@ struct LaneAccount {
   double u_peak = 0.0;
 };
 
+// table_from (SMLC only): a controller whose z table the group's copies (see run_batch).
 template <class Ctrl>
 void init_controller(Ctrl& c, const BatchSpec& spec, const std::array<std::size_t, W>& idx,
-                     double dt) {
+                     double dt, const Smlc* table_from) {
   InitStatus st = InitStatus::kOk;
   if constexpr (std::is_same_v<Ctrl, Pid>) {
     std::array<PidConfig, W> cfg;
     for (int l = 0; l < W; ++l) cfg[l] = spec.runs[idx[l]].controller.pid;
     st = c.init_lanes(cfg, dt);
+    (void)table_from;
   } else {
     std::array<SmlcConfig, W> cfg;
     for (int l = 0; l < W; ++l) cfg[l] = spec.runs[idx[l]].controller.smlc;
-    st = c.init_lanes(cfg, dt);
+    st = c.init_lanes(cfg, dt, table_from);
   }
   if (st != InitStatus::kOk) {
     // find_batch_problems and the grouping check everything init_lanes() checks.
@@ -185,16 +211,42 @@ bool account_block(const BatchSpec& spec, const std::array<std::size_t, W>& idx,
   return true;
 }
 
+// What the groups of a batch share, built once by run_batch: the z table of each class of SMLC
+// groups, the generators of the signals that do not depend on the seed, the loop's version.
+struct Shared {
+  std::vector<const Smlc*> table_of;                     // per group plan (null: compute it)
+  std::array<std::optional<SignalGenerator>, 3> signal;  // input, measurement, reference
+  detail::Isa isa = detail::Isa::kBaseline;
+};
+
+// A worker's block buffers, reused by every group it runs: a group's own, zeroed and touched
+// for the first time, cost a fifth of a short batch (memset and page faults in a profile).
+struct Workspace {
+  std::vector<L> d, m, r, e, u;
+  std::vector<LStatus> st;
+  std::vector<double> lane_e, lane_u;  // W x kBlock: each lane's block for on_block, by lane
+  Workspace()
+      : d(kBlock),
+        m(kBlock),
+        r(kBlock),
+        e(kBlock),
+        u(kBlock),
+        st(kBlock),
+        lane_e(static_cast<std::size_t>(W * kBlock)),
+        lane_u(lane_e.size()) {}
+};
+
 // Runs one lane group: runs idx[0..real) (spare lanes repeat the last one).
 template <class Ctrl, class Plant>
 void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
-               const std::array<std::size_t, W>& idx, int real, std::vector<RunResult>& results) {
+               const std::array<std::size_t, W>& idx, int real, const Shared& shared,
+               const Smlc* table_from, Workspace& ws, std::vector<RunResult>& results) {
   const double fs = spec.sample_rate_hz;
   const double dt = 1.0 / fs;
   auto group = std::make_unique<Group<Ctrl, Plant>>();
   Group<Ctrl, Plant>& g = *group;
   init_plant(g.plant, spec, idx, forms);
-  init_controller(g.ctrl, spec, idx, dt);
+  init_controller(g.ctrl, spec, idx, dt, table_from);
   g.sensor.resolution_um = spec.sensor.resolution_um;
   g.sensor.inv_resolution = spec.sensor.resolution_um > 0 ? 1.0 / spec.sensor.resolution_um : 0.0;
   g.sensor.delay = spec.sensor.delay_samples;
@@ -203,13 +255,14 @@ void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
 
   std::array<std::uint64_t, W> seeds{};
   for (int l = 0; l < W; ++l) seeds[l] = spec.runs[idx[l]].seed;
-  LaneSignal gin(spec.input_disturbance, fs, seeds, "input_disturbance");
-  LaneSignal gmeas(spec.measurement, fs, seeds, "measurement");
-  LaneSignal gref(spec.reference, fs, seeds, "reference");
+  const auto sig = [&](std::size_t i) { return shared.signal[i] ? &*shared.signal[i] : nullptr; };
+  LaneSignal gin(spec.input_disturbance, fs, seeds, "input_disturbance", sig(0));
+  LaneSignal gmeas(spec.measurement, fs, seeds, "measurement", sig(1));
+  LaneSignal gref(spec.reference, fs, seeds, "reference", sig(2));
 
   const auto nb = static_cast<std::size_t>(kBlock);
-  std::vector<L> bd(nb), bm(nb), br(nb), be(nb), bu(nb);
-  std::vector<LStatus> bst(nb);
+  std::vector<L>&bd = ws.d, &bm = ws.m, &br = ws.r, &be = ws.e, &bu = ws.u;
+  std::vector<LStatus>& bst = ws.st;
   const BlockIo io{bd.data(), bm.data(), br.data(), be.data(), bu.data(), bst.data()};
   L bounds;  // per lane (a run's own bound, else the batch's), as simulate() is given it
   for (int l = 0; l < W; ++l) {
@@ -220,20 +273,28 @@ void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
   constexpr double kMax = std::numeric_limits<double>::max();
   std::array<LaneAccount, W> acc{};
   std::array<std::int64_t, W> lane_done{};
-  std::vector<double> ce(spec.on_block ? nb : 0), cu(spec.on_block ? nb : 0);
-  // Each running lane's values of the block, streamed to on_block.
+  // Each running lane's values of the block, streamed to on_block: the block's lane vectors
+  // turned into one array per lane in one pass (one pass per lane read the block 8 times).
   const auto stream = [&](std::int64_t k0) {
-    for (int l = 0; l < real && spec.on_block; ++l) {
+    if (!spec.on_block) return;
+    const auto most =
+        static_cast<std::size_t>(*std::max_element(lane_done.begin(), lane_done.begin() + real));
+    double* __restrict ce = ws.lane_e.data();
+    double* __restrict cu = ws.lane_u.data();
+    for (std::size_t i = 0; i < most; ++i) {
+      for (std::size_t l = 0; l < static_cast<std::size_t>(W); ++l) {
+        ce[l * nb + i] = be[i][static_cast<int>(l)];
+        cu[l * nb + i] = bu[i][static_cast<int>(l)];
+      }
+    }
+    for (int l = 0; l < real; ++l) {
       const auto done = static_cast<std::size_t>(lane_done[static_cast<std::size_t>(l)]);
       if (done == 0) continue;
-      for (std::size_t i = 0; i < done; ++i) {
-        ce[i] = be[i][l];
-        cu[i] = bu[i][l];
-      }
+      const std::size_t at = static_cast<std::size_t>(l) * nb;
       spec.on_block(LaneBlock{.run = idx[static_cast<std::size_t>(l)],
                               .first_tick = k0,
-                              .e_um = {ce.data(), done},
-                              .u_a = {cu.data(), done}});
+                              .e_um = {ce + at, done},
+                              .u_a = {cu + at, done}});
     }
   };
   for (std::int64_t k0 = 0; k0 < spec.ticks; k0 += kBlock) {
@@ -249,7 +310,7 @@ void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
       lanes_acc.sum_u2.set(l, ac.sum_u2);
       lanes_acc.u_peak.set(l, ac.u_peak);
     }
-    detail::advance_block(g, n, io, lanes_acc);
+    detail::advance_block(g, n, io, lanes_acc, shared.isa);
     if (account_block(spec, idx, real, k0, n, be, bu, bst, lanes_acc, acc, results)) {
       lane_done.fill(n);
       stream(k0);
@@ -357,11 +418,73 @@ std::vector<GroupPlan> plan_groups(const BatchSpec& spec, const std::vector<char
 
 }  // namespace
 
-const char* batch_isa() noexcept {
+namespace {
+
+constexpr std::array<const char*, 3> kIsaNames = {"x86-64", "avx2", "avx512f"};  // by detail::Isa
+
+// The version of the loop a name asks for, if the name is one.
+std::optional<detail::Isa> isa_of(std::string_view name) {
+  for (std::size_t i = 0; i < kIsaNames.size(); ++i) {
+    if (name == kIsaNames[i]) return static_cast<detail::Isa>(i);
+  }
+  return std::nullopt;
+}
+
+// The best version this machine can run (the sanitizer build compiles the baseline only).
+detail::Isa best_isa() noexcept {
+#if defined(SMLC_SANITIZE)
+  return detail::Isa::kBaseline;
+#else
   __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f")) return "avx512f";
-  if (__builtin_cpu_supports("avx2")) return "avx2";
-  return "x86-64";
+  if (__builtin_cpu_supports("avx512f")) return detail::Isa::kAvx512;
+  if (__builtin_cpu_supports("avx2")) return detail::Isa::kAvx2;
+  return detail::Isa::kBaseline;
+#endif
+}
+
+// The version a batch runs: BatchSpec::isa, else SMLC_BATCH_ISA, else the best. `problem` gets
+// what is wrong with the one asked for (an unknown name, or one the machine cannot run).
+detail::Isa resolve_isa(const std::string& requested, std::string* problem) {
+  std::string name = requested;
+  std::string key = "isa";
+  if (name.empty()) {
+    const char* env = std::getenv("SMLC_BATCH_ISA");
+    if (env == nullptr || *env == '\0') return best_isa();
+    name = env;
+    key = "SMLC_BATCH_ISA (environment)";
+  }
+  const std::optional<detail::Isa> isa = isa_of(name);
+  if (!isa) {
+    if (problem) *problem = key + " = '" + name + "': one of avx512f, avx2, x86-64";
+    return best_isa();
+  }
+  if (static_cast<int>(*isa) > static_cast<int>(best_isa())) {
+    if (problem) {
+      *problem = key + " = " + name + ": this machine (or build) runs at most " +
+                 kIsaNames[static_cast<std::size_t>(best_isa())];
+    }
+    return best_isa();
+  }
+#if defined(SMLC_SANITIZE)
+  return detail::Isa::kBaseline;  // (unreachable: best_isa() is the baseline here)
+#else
+  return *isa;
+#endif
+}
+
+}  // namespace
+
+const char* batch_isa() noexcept {
+  try {
+    return kIsaNames[static_cast<std::size_t>(resolve_isa("", nullptr))];
+  } catch (...) {
+    return kIsaNames[static_cast<std::size_t>(best_isa())];
+  }
+}
+
+bool batch_isa_supported(std::string_view isa) noexcept {
+  const std::optional<detail::Isa> v = isa_of(isa);
+  return v && static_cast<int>(*v) <= static_cast<int>(best_isa());
 }
 
 sim::SimulationSpec as_simulation(const BatchSpec& spec, std::size_t run) {
@@ -393,6 +516,9 @@ std::vector<std::string> find_batch_problems(const BatchSpec& spec) {
     out.push_back("threads = " + std::to_string(spec.threads) +
                   ": must be >= 0 (0 = one per hardware thread)");
   }
+  std::string isa_problem;
+  (void)resolve_isa(spec.isa, &isa_problem);
+  if (!isa_problem.empty()) out.push_back(isa_problem);
   // Each run is checked as the simulation it stands for; what all runs share (rate, length,
   // signals, sensor, actuator, recording, bound) is reported once, from run 0.
   for (std::size_t i = 0; i < spec.runs.size(); ++i) {
@@ -459,23 +585,58 @@ BatchResult run_batch(const BatchSpec& spec) {
   }
   const std::vector<GroupPlan> plans = plan_groups(spec, modal_ok);
   out.groups = static_cast<int>(plans.size());
+  Shared shared;
+  shared.isa = resolve_isa(spec.isa, nullptr);
+  out.isa = kIsaNames[static_cast<std::size_t>(shared.isa)];
+  // The z table once per class of SMLC groups with the same table (a seed sweep: once), in a
+  // controller of its own that each group's copies it from.
+  std::vector<std::unique_ptr<Smlc>> tables;
+  shared.table_of.assign(plans.size(), nullptr);
+  for (std::size_t gi = 0; gi < plans.size(); ++gi) {
+    if (plans[gi].kind != sim::ControllerKind::kSmlc) continue;
+    const SmlcConfig& c = spec.runs[plans[gi].idx[0]].controller.smlc;
+    auto it = std::find_if(tables.begin(), tables.end(),
+                           [&](const auto& t) { return Smlc::same_table(t->config(), c); });
+    if (it == tables.end()) {
+      tables.push_back(std::make_unique<Smlc>());
+      if (tables.back()->init(c, out.sample_time_s) != InitStatus::kOk) {
+        throw std::logic_error("smlc: batch controller init refused a validated run");
+      }
+      it = std::prev(tables.end());
+    }
+    shared.table_of[gi] = it->get();
+  }
+  // The signals that do not depend on the seed: one generator for the batch, copied by each
+  // group (the same samples: a copy of a fresh generator is a fresh generator).
+  const std::array<const SignalSpec*, 3> signals = {&spec.input_disturbance, &spec.measurement,
+                                                    &spec.reference};
+  const std::array<const char*, 3> signal_names = {"input_disturbance", "measurement", "reference"};
+  for (std::size_t i = 0; i < signals.size(); ++i) {
+    if (seed_free(*signals[i])) {
+      shared.signal[i].emplace(*signals[i], spec.sample_rate_hz, spec.runs[0].seed,
+                               signal_names[i]);
+    }
+  }
   int threads =
       spec.threads == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : spec.threads;
   threads = std::clamp(threads, 1, std::max(1, out.groups));
   // Each group writes only its own runs' results: no sharing between the workers.
   auto work = [&](int t) {
+    Workspace ws;
     for (std::size_t gi = static_cast<std::size_t>(t); gi < plans.size();
          gi += static_cast<std::size_t>(threads)) {
       const GroupPlan& p = plans[gi];
       const bool pid = p.kind == sim::ControllerKind::kPid;
       if (pid && p.modal) {
-        run_group<Pid, ModalPlant>(spec, forms, p.idx, p.real, out.runs);
+        run_group<Pid, ModalPlant>(spec, forms, p.idx, p.real, shared, nullptr, ws, out.runs);
       } else if (pid) {
-        run_group<Pid, DensePlant>(spec, forms, p.idx, p.real, out.runs);
+        run_group<Pid, DensePlant>(spec, forms, p.idx, p.real, shared, nullptr, ws, out.runs);
       } else if (p.modal) {
-        run_group<Smlc, ModalPlant>(spec, forms, p.idx, p.real, out.runs);
+        const Smlc* t = shared.table_of[gi];
+        run_group<Smlc, ModalPlant>(spec, forms, p.idx, p.real, shared, t, ws, out.runs);
       } else {
-        run_group<Smlc, DensePlant>(spec, forms, p.idx, p.real, out.runs);
+        const Smlc* t = shared.table_of[gi];
+        run_group<Smlc, DensePlant>(spec, forms, p.idx, p.real, shared, t, ws, out.runs);
       }
     }
   };

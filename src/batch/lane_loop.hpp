@@ -1,9 +1,9 @@
 #pragma once
 // The batched engine's lane groups and their per-sample loop (private to src/batch/): the loop
-// (lane_loop_body.hpp) is compiled for AVX-512, AVX2 and baseline x86-64 (function
-// multiversioning) in lane_loop_pid.cpp, lane_loop_smlc_modal.cpp and lane_loop_smlc_dense.cpp,
-// one translation unit per kind of group (they compile in parallel), so that the set-up,
-// grouping and recording of batch.cpp compile once, without the clones.
+// (lane_loop_body.hpp) is compiled for AVX-512, AVX2 and baseline x86-64 (one function per
+// version, picked per batch) in lane_loop_pid.cpp, lane_loop_smlc_modal.cpp and
+// lane_loop_smlc_dense.cpp, one translation unit per kind of group (they compile in parallel),
+// so that the set-up, grouping and recording of batch.cpp compile once, without the versions.
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -85,15 +85,19 @@ struct BlockIo {
   LStatus* st = nullptr;
 };
 
+// The instruction sets the loop is compiled for (the sanitizer build: the baseline only).
+enum class Isa : int { kBaseline = 0, kAvx2 = 1, kAvx512 = 2 };
+
 // Advances a lane group by n ticks (sim::ClosedLoop::tick, operation for operation, on W lanes),
-// accumulating `acc`. The best clone for the machine runs.
-void advance_block(Group<Pid, DensePlant>& g, std::int64_t n, const BlockIo& io,
-                   BlockAccount& acc) noexcept;
-void advance_block(Group<Pid, ModalPlant>& g, std::int64_t n, const BlockIo& io,
-                   BlockAccount& acc) noexcept;
-void advance_block(Group<Smlc, DensePlant>& g, std::int64_t n, const BlockIo& io,
-                   BlockAccount& acc) noexcept;
-void advance_block(Group<Smlc, ModalPlant>& g, std::int64_t n, const BlockIo& io,
-                   BlockAccount& acc) noexcept;
+// accumulating `acc`, with the loop compiled for `isa` (the caller checked that the machine
+// has it: run_batch's resolve_isa).
+void advance_block(Group<Pid, DensePlant>& g, std::int64_t n, const BlockIo& io, BlockAccount& acc,
+                   Isa isa) noexcept;
+void advance_block(Group<Pid, ModalPlant>& g, std::int64_t n, const BlockIo& io, BlockAccount& acc,
+                   Isa isa) noexcept;
+void advance_block(Group<Smlc, DensePlant>& g, std::int64_t n, const BlockIo& io, BlockAccount& acc,
+                   Isa isa) noexcept;
+void advance_block(Group<Smlc, ModalPlant>& g, std::int64_t n, const BlockIo& io, BlockAccount& acc,
+                   Isa isa) noexcept;
 
 }  // namespace smlc::batch::detail

@@ -69,60 +69,68 @@ inline int smlc_loop_index(const Smlc& c) noexcept {
 
 }  // namespace smlc::batch::detail
 
-// The loop compiled three times; the loader picks the best for the machine (ifunc). flatten:
-// the kernel's blocks inlined into each clone (else they would run their baseline code, and
-// the AVX-512 clone would gain nothing).
+// The loop compiled three times, one function per instruction set: AVX-512, AVX2 and baseline
+// x86-64. run_batch picks one per batch (the best the machine has, or the one asked for:
+// BatchSpec::isa, SMLC_BATCH_ISA), so that every version can be run, timed and compared on
+// one machine. flatten: the kernel's blocks inlined into each version (else they would run
+// their baseline code, and the AVX-512 version would gain nothing).
 // The sanitizer build checks memory and undefined behaviour, not the ISA paths (the Release
-// build's tests run the clones): there the loops are compiled once, at the baseline, and not
-// flattened. The same source with -ffp-contract=off gives the same bits either way; the three
-// flattened clones of its nine SMLC loops made the dense lane-loop file alone take 382 s of CPU to
-// compile under the sanitizers, the longest file of the test command.
+// build's tests run the three): there the loops are compiled once, at the baseline, and not
+// flattened, and every ISA runs that one. The same source with -ffp-contract=off gives the same
+// bits either way; the three flattened versions of its nine SMLC loops made the dense lane-loop
+// file alone take 382 s of CPU to compile under the sanitizers, the longest file of the test
+// command.
+// SMLC_BATCH_VERSIONS(NAME, PARAMS, ARGS, BODY) defines NAME_avx512, NAME_avx2 and NAME_base
+// (sanitizer build: NAME_base only); SMLC_BATCH_PICK(NAME, isa, ARGS) calls the one for isa.
 #if defined(SMLC_SANITIZE)
-#define SMLC_BATCH_CLONES
+#define SMLC_BATCH_VERSIONS(NAME, PARAMS, BODY) \
+  void NAME##_base PARAMS noexcept { BODY; }
+#define SMLC_BATCH_PICK(NAME, isa, ARGS) ((void)(isa), NAME##_base ARGS)
 #else
-#define SMLC_BATCH_CLONES __attribute__((target_clones("avx512f", "avx2", "default"), flatten))
+#define SMLC_BATCH_VERSIONS(NAME, PARAMS, BODY)                                            \
+  __attribute__((target("avx512f"), flatten)) void NAME##_avx512 PARAMS noexcept { BODY; } \
+  __attribute__((target("avx2"), flatten)) void NAME##_avx2 PARAMS noexcept { BODY; }      \
+  __attribute__((flatten)) void NAME##_base PARAMS noexcept { BODY; }
+#define SMLC_BATCH_PICK(NAME, isa, ARGS)                             \
+  ((isa) == ::smlc::batch::detail::Isa::kAvx512 ? NAME##_avx512 ARGS \
+   : (isa) == ::smlc::batch::detail::Isa::kAvx2 ? NAME##_avx2 ARGS   \
+                                                : NAME##_base ARGS)
 #endif
 
 // The SMLC loops of a plant kind P: advance<K> for K = 0..8, each a function of its own with
-// its clones (one function holding all nine loops compiled them worse: 67 to 80 ns per 8-lane
+// its versions (one function holding all nine loops compiled them worse: 67 to 80 ns per 8-lane
 // step against 53), and advance_block() taking the dispatch once per block.
-#define SMLC_BATCH_SMLC_LOOP(NAME, P, K)                                                  \
-  SMLC_BATCH_CLONES void NAME##_##K(Group<Smlc, P>& g, std::int64_t n, const BlockIo& io, \
-                                    BlockAccount& acc) noexcept {                         \
-    advance<K>(g, n, io, acc);                                                            \
-  }
-#define SMLC_BATCH_SMLC_LOOPS(NAME, P)                                     \
-  namespace {                                                              \
-  SMLC_BATCH_SMLC_LOOP(NAME, P, 0)                                         \
-  SMLC_BATCH_SMLC_LOOP(NAME, P, 1)                                         \
-  SMLC_BATCH_SMLC_LOOP(NAME, P, 2)                                         \
-  SMLC_BATCH_SMLC_LOOP(NAME, P, 3)                                         \
-  SMLC_BATCH_SMLC_LOOP(NAME, P, 4)                                         \
-  SMLC_BATCH_SMLC_LOOP(NAME, P, 5)                                         \
-  SMLC_BATCH_SMLC_LOOP(NAME, P, 6)                                         \
-  SMLC_BATCH_SMLC_LOOP(NAME, P, 7)                                         \
-  SMLC_BATCH_SMLC_LOOP(NAME, P, 8)                                         \
-  }                                                                        \
-  void advance_block(Group<Smlc, P>& g, std::int64_t n, const BlockIo& io, \
-                     BlockAccount& acc) noexcept {                         \
-    switch (smlc_loop_index(g.ctrl)) {                                     \
-      case 1:                                                              \
-        return NAME##_1(g, n, io, acc);                                    \
-      case 2:                                                              \
-        return NAME##_2(g, n, io, acc);                                    \
-      case 3:                                                              \
-        return NAME##_3(g, n, io, acc);                                    \
-      case 4:                                                              \
-        return NAME##_4(g, n, io, acc);                                    \
-      case 5:                                                              \
-        return NAME##_5(g, n, io, acc);                                    \
-      case 6:                                                              \
-        return NAME##_6(g, n, io, acc);                                    \
-      case 7:                                                              \
-        return NAME##_7(g, n, io, acc);                                    \
-      case 8:                                                              \
-        return NAME##_8(g, n, io, acc);                                    \
-      default:                                                             \
-        return NAME##_0(g, n, io, acc);                                    \
-    }                                                                      \
+#define SMLC_BATCH_SMLC_LOOP(NAME, P, K)                                                          \
+  SMLC_BATCH_VERSIONS(NAME##_##K,                                                                 \
+                      (Group<Smlc, P> & g, std::int64_t n, const BlockIo& io, BlockAccount& acc), \
+                      advance<K>(g, n, io, acc))
+#define SMLC_BATCH_SMLC_CASE(NAME, K) \
+  case K:                             \
+    return SMLC_BATCH_PICK(NAME##_##K, isa, (g, n, io, acc));
+#define SMLC_BATCH_SMLC_LOOPS(NAME, P)                                                        \
+  namespace {                                                                                 \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 0)                                                            \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 1)                                                            \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 2)                                                            \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 3)                                                            \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 4)                                                            \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 5)                                                            \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 6)                                                            \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 7)                                                            \
+  SMLC_BATCH_SMLC_LOOP(NAME, P, 8)                                                            \
+  }                                                                                           \
+  void advance_block(Group<Smlc, P>& g, std::int64_t n, const BlockIo& io, BlockAccount& acc, \
+                     Isa isa) noexcept {                                                      \
+    switch (smlc_loop_index(g.ctrl)) {                                                        \
+      SMLC_BATCH_SMLC_CASE(NAME, 1)                                                           \
+      SMLC_BATCH_SMLC_CASE(NAME, 2)                                                           \
+      SMLC_BATCH_SMLC_CASE(NAME, 3)                                                           \
+      SMLC_BATCH_SMLC_CASE(NAME, 4)                                                           \
+      SMLC_BATCH_SMLC_CASE(NAME, 5)                                                           \
+      SMLC_BATCH_SMLC_CASE(NAME, 6)                                                           \
+      SMLC_BATCH_SMLC_CASE(NAME, 7)                                                           \
+      SMLC_BATCH_SMLC_CASE(NAME, 8)                                                           \
+      default:                                                                                \
+        return SMLC_BATCH_PICK(NAME##_0, isa, (g, n, io, acc));                               \
+    }                                                                                         \
   }

@@ -4,11 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
 
 #include "smlc/batch/batch.hpp"
+#include "smlc/lti/modal.hpp"
 #include "smlc/plant/vcm.hpp"
 #include "smlc/sim/simulation.hpp"
 
@@ -257,9 +259,109 @@ TEST(Batch, ProblemsAreNamed) {
   EXPECT_THROW((void)smlc::batch::run_batch(b), std::invalid_argument);
 }
 
-TEST(Batch, IsaIsOneOfTheClones) {
+TEST(Batch, IsaIsOneOfTheVersions) {
   const std::string isa = smlc::batch::batch_isa();
   EXPECT_TRUE(isa == "avx512f" || isa == "avx2" || isa == "x86-64") << isa;
+  EXPECT_TRUE(smlc::batch::batch_isa_supported(isa));
+  EXPECT_TRUE(smlc::batch::batch_isa_supported("x86-64"));
+  EXPECT_FALSE(smlc::batch::batch_isa_supported("sse9"));
+}
+
+// A plant without a modal form (a 3 x 3 Jordan block: the triple pole at z = 0.9 cannot be
+// split into decoupled 2 x 2 and 1 x 1 blocks), which the batch runs on its dense stepper, as
+// simulate() does.
+smlc::StateSpace jordan_plant() {
+  smlc::Matrix a(3, 3), b(3, 1), c(1, 3), d(1, 1);
+  a << 0.9, 1.0, 0.0, 0.0, 0.9, 1.0, 0.0, 0.0, 0.9;
+  b << 0.0, 0.0, 1.0;
+  c << 1.0, 0.0, 0.0;
+  d << 0.0;
+  return smlc::StateSpace(a, b, c, d, 1.0 / kFs);
+}
+
+// Every version of the loop this machine can run (BatchSpec::isa) gives the same bits: SMLC and
+// PD (one with a limit), each on the modal and on the dense plant stepper, measurement noise
+// per seed. The sanitizer build compiles the baseline only.
+TEST(Batch, EveryVersionOfTheLoopGivesTheSameBits) {
+  smlc::ModalForm<8> form;
+  ASSERT_FALSE(smlc::modal_form(jordan_plant(), form).ok) << "the dense path must be taken";
+  ASSERT_TRUE(smlc::modal_form(vcm(1.0, 1.0), form).ok) << "and the modal one";
+  BatchSpec b = base_spec(3000);
+  b.measurement.noises.push_back({0.02, smlc::sim::kMeasurementNoiseStream});
+  for (int i = 0; i < 16; ++i) {
+    RunSpec r;
+    const bool dense = i >= 10;
+    r.plant = dense ? jordan_plant() : vcm(1.0 + 0.02 * (i % 3), 1.0);
+    const double k = dense ? 0.01 : 1.0;  // a gentle loop around the slow double pole
+    r.controller = i % 4 == 3 ? pd_controller(k, i % 8 == 3 ? 0.0 : 0.3)
+                              : smlc_controller(k * (1.0 + 0.1 * i), 0.08);
+    r.seed = 100 + static_cast<std::uint64_t>(i);
+    b.runs.push_back(r);
+  }
+  b.isa = "x86-64";
+  const smlc::batch::BatchResult base = smlc::batch::run_batch(b);
+  EXPECT_STREQ(base.isa, "x86-64");
+  // SMLC, PD and limited PD, each on the modal and on the dense stepper
+  EXPECT_EQ(base.groups, 6);
+  for (const auto& r : base.runs) {
+    EXPECT_EQ(r.ticks_completed, b.ticks) << "a run stopped early: less to compare";
+  }
+  int compared = 0;
+  for (const char* isa : {"avx2", "avx512f"}) {
+    if (!smlc::batch::batch_isa_supported(isa)) continue;
+    b.isa = isa;
+    const smlc::batch::BatchResult got = smlc::batch::run_batch(b);
+    EXPECT_STREQ(got.isa, isa);
+    for (std::size_t i = 0; i < b.runs.size(); ++i) {
+      EXPECT_EQ(first_difference(got.runs[i].e_um, base.runs[i].e_um), -1) << isa << " run " << i;
+      EXPECT_EQ(first_difference(got.runs[i].u_a, base.runs[i].u_a), -1) << isa << " run " << i;
+      EXPECT_TRUE(same_bits(got.runs[i].u_rms_a, base.runs[i].u_rms_a)) << isa << " run " << i;
+    }
+    ++compared;
+  }
+#if defined(SMLC_SANITIZE)
+  EXPECT_EQ(compared, 0) << "the sanitizer build compiles the baseline version only";
+#else
+  // x86-64 machines of the last decade have AVX2; a machine without it compares nothing here.
+  if (compared == 0) GTEST_SKIP() << "this machine runs the baseline version only";
+#endif
+  // And the baseline is the simulator's bits.
+  b.isa = "x86-64";
+  expect_same_as_simulate(b);
+}
+
+TEST(Batch, AnUnknownIsaOrOneTheMachineLacksIsAProblem) {
+  BatchSpec b = base_spec(100);
+  RunSpec r;
+  r.plant = vcm(1.0, 1.0);
+  r.controller = smlc_controller(1.0, 0.08);
+  b.runs.push_back(r);
+  b.isa = "avx9";
+  std::vector<std::string> p = smlc::batch::find_batch_problems(b);
+  ASSERT_EQ(p.size(), 1u) << ::testing::PrintToString(p);
+  EXPECT_EQ(p[0], "isa = 'avx9': one of avx512f, avx2, x86-64");
+  EXPECT_THROW((void)smlc::batch::run_batch(b), std::invalid_argument);
+  if (!smlc::batch::batch_isa_supported("avx512f")) {
+    b.isa = "avx512f";
+    p = smlc::batch::find_batch_problems(b);
+    ASSERT_EQ(p.size(), 1u) << ::testing::PrintToString(p);
+    EXPECT_NE(p[0].find("isa = avx512f: this machine (or build) runs at most "), std::string::npos)
+        << p[0];
+  }
+  // The environment's choice is checked the same way, and named as such.
+  b.isa.clear();
+  ASSERT_EQ(setenv("SMLC_BATCH_ISA", "avx9", 1), 0);
+  p = smlc::batch::find_batch_problems(b);
+  const std::string fallback = smlc::batch::batch_isa();
+  ASSERT_EQ(setenv("SMLC_BATCH_ISA", "x86-64", 1), 0);
+  const std::string chosen = smlc::batch::batch_isa();
+  const smlc::batch::BatchResult got = smlc::batch::run_batch(b);
+  ASSERT_EQ(unsetenv("SMLC_BATCH_ISA"), 0);
+  ASSERT_EQ(p.size(), 1u) << ::testing::PrintToString(p);
+  EXPECT_EQ(p[0], "SMLC_BATCH_ISA (environment) = 'avx9': one of avx512f, avx2, x86-64");
+  EXPECT_TRUE(smlc::batch::batch_isa_supported(fallback)) << fallback;
+  EXPECT_EQ(chosen, "x86-64");
+  EXPECT_STREQ(got.isa, "x86-64");
 }
 
 }  // namespace

@@ -260,6 +260,42 @@ TEST(Lanes, PidMatchesScalar) {
   expect_lanes_match(cfg, 4000);
 }
 
+// init(..., table_from): the z table copied from a controller on the same table gives the same
+// bits as computing it; one that differs in the table's inputs (here sp) is not copied.
+TEST(Lanes, ZTableCopiedFromAnotherControllerGivesTheSameBits) {
+  std::array<SmlcConfig, W> cfg;
+  for (int l = 0; l < W; ++l) {
+    cfg[l] = base_config();
+    cfg[l].KL *= 1.0 + 0.2 * l;
+  }
+  smlc::SlidingModeLearningController<L> source, own, copied, other;
+  SmlcConfig wider = base_config();
+  wider.sp_s *= 2.0;  // another window: 5 active shape functions instead of 4
+  ASSERT_EQ(source.init(wider, 1e-5), InitStatus::kOk);
+  ASSERT_TRUE(source.uses_table());
+  ASSERT_FALSE(smlc::SlidingModeLearningController<L>::same_table(wider, cfg[0]));
+  // A source on another table is ignored: `other` computes its own.
+  ASSERT_EQ(other.init_lanes(cfg, 1e-5, &source), InitStatus::kOk);
+  ASSERT_EQ(source.init_lanes(cfg, 1e-5), InitStatus::kOk);
+  ASSERT_EQ(own.init_lanes(cfg, 1e-5), InitStatus::kOk);
+  ASSERT_EQ(copied.init_lanes(cfg, 1e-5, &source), InitStatus::kOk);
+  for (auto* c : {&own, &copied, &other}) {
+    ASSERT_TRUE(c->uses_table());
+    ASSERT_EQ(c->fixed_active(), 4);
+  }
+  for (int k = 0; k < 3000; ++k) {
+    L e;
+    for (int l = 0; l < W; ++l) e.set(l, lane_error(k, l));
+    const auto a = own.step(e);
+    const auto b = copied.step(e);
+    const auto c = other.step(e);
+    for (int l = 0; l < W; ++l) {
+      ASSERT_TRUE(same_bits(a.u[l], b.u[l])) << "k=" << k << " lane " << l;
+      ASSERT_TRUE(same_bits(a.u[l], c.u[l])) << "k=" << k << " lane " << l;
+    }
+  }
+}
+
 TEST(Lanes, InitLanesRefusesMixedStructure) {
   std::array<SmlcConfig, W> cfg;
   cfg.fill(base_config());

@@ -121,6 +121,19 @@ TEST_F(Cli, BytesDoNotDependOnJobsOrBatchingAndTheEngineIsStated) {
   EXPECT_NE(single.out.find("9 runs on the single simulator: the single simulator was asked for"),
             std::string::npos)
       << single.out;
+  // Another version of the batched loop (the baseline, which every x86-64 machine runs): the
+  // same bytes, and the command names it; a name that is none is an error before any run.
+  const Result base = sh("SMLC_BATCH_ISA=x86-64 smlc sweep" + args + " --jobs 2 --out b", dir_);
+  ASSERT_EQ(base.code, 0) << base.out;
+  EXPECT_EQ(t, smlc::io::read_text_file(dir_ / "b/sweep.csv"));
+  EXPECT_NE(base.out.find("lane groups of 8, x86-64)"), std::string::npos) << base.out;
+  const Result bad = sh("SMLC_BATCH_ISA=avx9 smlc sweep" + args + " --out bad", dir_);
+  EXPECT_EQ(bad.code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("smlc sweep: SMLC_BATCH_ISA = 'avx9': not a version of the batched loop "
+                         "this machine runs"),
+            std::string::npos)
+      << bad.out;
+  EXPECT_FALSE(fs::exists(dir_ / "bad"));
 }
 
 TEST_F(Cli, RunsTheBatchedEngineCannotTakeFallBackStated) {

@@ -119,7 +119,12 @@ class SlidingModeLearningController {
 
   /// Sets up (allocates the coefficients and the z table). Real-time: no.
   /// Returns a status; on failure the controller is left unchanged.
-  InitStatus init(const SmlcConfig& config, double sample_time_s) noexcept {
+  /// table_from (optional): a controller already on its z table for the same sample time and a
+  /// configuration with the same table (same_table()); its table is copied instead of computed,
+  /// with the same values (a batch of many lane groups computes it once). Otherwise, or when
+  /// null, the table is computed.
+  InitStatus init(const SmlcConfig& config, double sample_time_s,
+                  const SlidingModeLearningController* table_from = nullptr) noexcept {
     const InitStatus st = check_config(config, sample_time_s);
     if (st != InitStatus::kOk) return st;
     PhaseClock clock;
@@ -148,7 +153,14 @@ class SlidingModeLearningController {
       z_now_.assign(static_cast<std::size_t>(n_), Value(0));
       z_lag_.assign(static_cast<std::size_t>(n_), Value(0));
     }
-    build_table();
+    if (table_from != nullptr && table_from != this && table_from->use_table_ &&
+        table_from->dt_ == dt_ && same_table(table_from->cfg_, cfg_)) {
+      table_ = table_from->table_;
+      row_first_ = table_from->row_first_;
+      use_table_ = true;
+    } else {
+      build_table();
+    }
     boundary_layer_ = config.boundary_layer > 0;
     has_limit_ = config.u_limit_a > 0;
     lead_ = static_cast<std::uint64_t>(config.lead_samples);
@@ -160,6 +172,15 @@ class SlidingModeLearningController {
     return InitStatus::kOk;
   }
 
+  /// Whether two configurations give the same z table at the same sample time (init()'s
+  /// table_from): the same N, basis, period_s, sp_s, kernel_normalization and
+  /// max_table_entries. Real-time: yes.
+  [[nodiscard]] static bool same_table(const SmlcConfig& a, const SmlcConfig& b) noexcept {
+    return a.N == b.N && a.basis == b.basis && a.period_s == b.period_s && a.sp_s == b.sp_s &&
+           a.kernel_normalization == b.kernel_normalization &&
+           a.max_table_entries == b.max_table_entries;
+  }
+
   /// Sets up a SIMD-lane controller (Scalar = Lanes<double, W>, smlc/kernel/simd_lanes.hpp):
   /// lane l runs configs[l]'s gains (K, Lambda, Gamma, Q, KL, boundary layer phi, leakage,
   /// limit) on the shared basis, phase clock and z table of configs[0]. Returns kBadOption
@@ -168,7 +189,8 @@ class SlidingModeLearningController {
   /// max_table_entries, or in whether a boundary layer or a limit is set; otherwise as init().
   /// Lane l then gives the same bits as a scalar controller initialised with configs[l].
   /// Real-time: no.
-  InitStatus init_lanes(std::span<const SmlcConfig> configs, double sample_time_s) noexcept {
+  InitStatus init_lanes(std::span<const SmlcConfig> configs, double sample_time_s,
+                        const SlidingModeLearningController* table_from = nullptr) noexcept {
     if (configs.size() != static_cast<std::size_t>(lanes::width_v<Scalar>)) {
       return InitStatus::kBadOption;
     }
@@ -185,7 +207,7 @@ class SlidingModeLearningController {
         return InitStatus::kBadOption;
       }
     }
-    const InitStatus st = init(c0, sample_time_s);
+    const InitStatus st = init(c0, sample_time_s, table_from);
     if (st != InitStatus::kOk) return st;
     for (int lane = 0; lane < lanes::width_v<Scalar>; ++lane) {
       set_gains(lane, configs[static_cast<std::size_t>(lane)]);
