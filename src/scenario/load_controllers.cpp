@@ -15,6 +15,9 @@
 namespace smlc::scenario::detail {
 namespace {
 
+// The largest basis for which smlc* target_factor tunes K_L (see below).
+constexpr int kMaxTunedBasis = 400;
+
 ControllerConfig build_controller(Loader& L, const std::string& name, const Scenario& s) {
   ControllerConfig c;
   c.name = name;
@@ -101,6 +104,15 @@ ControllerConfig build_controller(Loader& L, const std::string& name, const Scen
       L.add(pre + "target_factor", L.shown(pre + "target_factor"),
             "tunes K_L from the KL given, which must then be > 0 (KL = " + L.shown(pre + "KL") +
                 ": no learning)");
+    }
+    // The tuning runs up to 25 convergence analyses at load (smlc validate too), each growing
+    // with N: 0.3 s at N = 25, 0.6 s at N = 400, 12 s at N = 5000 on the paper's VCM (Release).
+    if (L.usable(pre + "N") && k.N > kMaxTunedBasis) {
+      L.add(pre + "target_factor", L.shown(pre + "target_factor"),
+            "tunes K_L by up to 25 convergence analyses, offered up to N = " +
+                std::to_string(kMaxTunedBasis) + " (N = " + L.shown(pre + "N") +
+                ": each analysis takes seconds); give KL without target_factor (`smlc "
+                "analyze` prints the factor of a KL)");
     }
   }
   k.u_limit_a = limit;

@@ -386,6 +386,18 @@ TEST(SmlcTuning, NeedsAPositiveKlToStartFrom) {
       << r.problems_text();
 }
 
+TEST(SmlcTuning, IsOfferedUpToABasisOf400) {
+  // Up to 25 analyses at load, each seconds long for a basis of thousands: refused at the key
+  // (on the paper's 100 kHz loop: the 1 kHz loop's T/dt = 100 bounds N below the limit).
+  sc::LoadOptions o;
+  o.overrides = {"controllers.smlc.N=401", "controllers.smlc.target_factor=0.9"};
+  const sc::LoadResult big =
+      sc::load_scenario(std::string(SMLC_SOURCE_DIR) + "/scenarios/fig5.toml", o);
+  EXPECT_FALSE(big.ok());
+  EXPECT_TRUE(has_problem(big, "controllers.smlc.target_factor", "offered up to N = 400 (N = 401"))
+      << big.problems_text();
+}
+
 TEST(SmlcTuning, NoConvergentKlIsAnErrorAtTheKey) {
   // K_L = 1e6: 2^-6 of it, 15625, is still far above the divergence limit (about 1000), and
   // every K_L of the walk is analysed as diverging in every build. (Not 1e15: from about 1e12
