@@ -80,7 +80,7 @@ inline int smlc_loop_index(const Smlc& c) noexcept {
 // bits either way; the three flattened versions of its nine SMLC loops made the dense lane-loop
 // file alone take 382 s of CPU to compile under the sanitizers, the longest file of the test
 // command.
-// SMLC_BATCH_VERSIONS(NAME, PARAMS, ARGS, BODY) defines NAME_avx512, NAME_avx2 and NAME_base
+// SMLC_BATCH_VERSIONS(NAME, PARAMS, BODY) defines NAME_avx512, NAME_avx2 and NAME_base
 // (sanitizer build: NAME_base only); SMLC_BATCH_PICK(NAME, isa, ARGS) calls the one for isa.
 #if defined(SMLC_SANITIZE)
 #define SMLC_BATCH_VERSIONS(NAME, PARAMS, BODY) \
