@@ -211,10 +211,9 @@ bool account_block(const BatchSpec& spec, const std::array<std::size_t, W>& idx,
   return true;
 }
 
-// What the groups of a batch share, built once by run_batch: the z table of each class of SMLC
-// groups, the generators of the signals that do not depend on the seed, the loop's version.
+// What the groups of a batch share, built once by run_batch (besides the z tables, passed to
+// each group): the generators of the signals that do not depend on the seed, the loop's version.
 struct Shared {
-  std::vector<const Smlc*> table_of;                     // per group plan (null: compute it)
   std::array<std::optional<SignalGenerator>, 3> signal;  // input, measurement, reference
   detail::Isa isa = detail::Isa::kBaseline;
 };
@@ -465,11 +464,7 @@ detail::Isa resolve_isa(const std::string& requested, std::string* problem) {
     }
     return best_isa();
   }
-#if defined(SMLC_SANITIZE)
-  return detail::Isa::kBaseline;  // (unreachable: best_isa() is the baseline here)
-#else
   return *isa;
-#endif
 }
 
 }  // namespace
@@ -591,7 +586,7 @@ BatchResult run_batch(const BatchSpec& spec) {
   // The z table once per class of SMLC groups with the same table (a seed sweep: once), in a
   // controller of its own that each group's copies it from.
   std::vector<std::unique_ptr<Smlc>> tables;
-  shared.table_of.assign(plans.size(), nullptr);
+  std::vector<const Smlc*> table_of(plans.size(), nullptr);  // per group plan (null: PD)
   for (std::size_t gi = 0; gi < plans.size(); ++gi) {
     if (plans[gi].kind != sim::ControllerKind::kSmlc) continue;
     const SmlcConfig& c = spec.runs[plans[gi].idx[0]].controller.smlc;
@@ -604,7 +599,7 @@ BatchResult run_batch(const BatchSpec& spec) {
       }
       it = std::prev(tables.end());
     }
-    shared.table_of[gi] = it->get();
+    table_of[gi] = it->get();
   }
   // The signals that do not depend on the seed: one generator for the batch, copied by each
   // group (the same samples: a copy of a fresh generator is a fresh generator).
@@ -632,10 +627,10 @@ BatchResult run_batch(const BatchSpec& spec) {
       } else if (pid) {
         run_group<Pid, DensePlant>(spec, forms, p.idx, p.real, shared, nullptr, ws, out.runs);
       } else if (p.modal) {
-        const Smlc* t = shared.table_of[gi];
+        const Smlc* t = table_of[gi];
         run_group<Smlc, ModalPlant>(spec, forms, p.idx, p.real, shared, t, ws, out.runs);
       } else {
-        const Smlc* t = shared.table_of[gi];
+        const Smlc* t = table_of[gi];
         run_group<Smlc, DensePlant>(spec, forms, p.idx, p.real, shared, t, ws, out.runs);
       }
     }

@@ -329,10 +329,19 @@ double smlc_factor(const sc::Scenario& s, double kl) {
                                                           : std::numeric_limits<double>::infinity();
 }
 
-sc::LoadResult load_vcm_1khz(std::vector<std::string> sets) {
+sc::LoadResult load_with(const std::string& file, std::vector<std::string> sets) {
   sc::LoadOptions o;
   o.overrides = std::move(sets);
-  return sc::load_scenario(std::string(SMLC_SOURCE_DIR) + "/scenarios/compare/vcm_1khz.toml", o);
+  return sc::load_scenario(std::string(SMLC_SOURCE_DIR) + "/scenarios/" + file, o);
+}
+sc::LoadResult load_vcm_1khz(std::vector<std::string> sets) {
+  return load_with("compare/vcm_1khz.toml", std::move(sets));
+}
+
+// The load is refused with a problem at controllers.smlc.target_factor that says `why`.
+void expect_refused_at_target_factor(const sc::LoadResult& r, const std::string& why) {
+  EXPECT_FALSE(r.ok());
+  EXPECT_TRUE(has_problem(r, "controllers.smlc.target_factor", why)) << r.problems_text();
 }
 
 TEST(SmlcTuning, TheWalkOnTheGridStopsAtTheFirstKlThatMeetsTheTarget) {
@@ -379,23 +388,17 @@ TEST(SmlcTuning, AnUnreachableTargetKeepsTheFastestAndWarns) {
 
 TEST(SmlcTuning, NeedsAPositiveKlToStartFrom) {
   // KL = 0 is no learning: its factor is the feedback's alone, and the grid 0 2^(k/2) is 0.
-  const sc::LoadResult r =
-      load_vcm_1khz({"controllers.smlc.KL=0", "controllers.smlc.target_factor=0.5"});
-  EXPECT_FALSE(r.ok());
-  EXPECT_TRUE(has_problem(r, "controllers.smlc.target_factor", "must then be > 0"))
-      << r.problems_text();
+  expect_refused_at_target_factor(
+      load_vcm_1khz({"controllers.smlc.KL=0", "controllers.smlc.target_factor=0.5"}),
+      "must then be > 0");
 }
 
 TEST(SmlcTuning, IsOfferedUpToABasisOf400) {
   // Up to 25 analyses at load, each seconds long for a basis of thousands: refused at the key
   // (on the paper's 100 kHz loop: the 1 kHz loop's T/dt = 100 bounds N below the limit).
-  sc::LoadOptions o;
-  o.overrides = {"controllers.smlc.N=401", "controllers.smlc.target_factor=0.9"};
-  const sc::LoadResult big =
-      sc::load_scenario(std::string(SMLC_SOURCE_DIR) + "/scenarios/fig5.toml", o);
-  EXPECT_FALSE(big.ok());
-  EXPECT_TRUE(has_problem(big, "controllers.smlc.target_factor", "offered up to N = 400 (N = 401"))
-      << big.problems_text();
+  expect_refused_at_target_factor(
+      load_with("fig5.toml", {"controllers.smlc.N=401", "controllers.smlc.target_factor=0.9"}),
+      "offered up to N = 400 (N = 401");
 }
 
 TEST(SmlcTuning, NoConvergentKlIsAnErrorAtTheKey) {
@@ -403,11 +406,9 @@ TEST(SmlcTuning, NoConvergentKlIsAnErrorAtTheKey) {
   // every K_L of the walk is analysed as diverging in every build. (Not 1e15: from about 1e12
   // up, the analysis's factor is rounding, 6e49 in the Release build and 3e-6, "converges",
   // in the sanitizer build at -O1; a known limit, in the note.)
-  const sc::LoadResult r =
-      load_vcm_1khz({"controllers.smlc.KL=1e6", "controllers.smlc.target_factor=0.5"});
-  EXPECT_FALSE(r.ok());
-  EXPECT_TRUE(has_problem(r, "controllers.smlc.target_factor", "no K_L tried"))
-      << r.problems_text();
+  expect_refused_at_target_factor(
+      load_vcm_1khz({"controllers.smlc.KL=1e6", "controllers.smlc.target_factor=0.5"}),
+      "no K_L tried");
 }
 
 }  // namespace
