@@ -236,7 +236,8 @@ void add_sweep_command(CLI::App& app) {
               << ")\n";
     if (r.batched > 0) {
       std::cout << r.batched << " runs on the batched engine (" << r.lane_groups
-                << " lane groups of 8, " << batch::batch_isa() << ")\n";
+                << " lane groups of " << batch::batch_lanes() << ", " << batch::batch_isa()
+                << ")\n";
     }
     if (r.single > 0) {
       std::cout << r.single << " runs on the single simulator: " << r.single_reason << "\n";

@@ -1,6 +1,7 @@
 // Where the batched engine's time goes (docs/performance.md, issue 15), CPU time, best of 7:
-//   - the library's own cloned loop alone (batch::detail::advance_block, one lane group of the
-//     BM_BatchedSmlc workload's SMLC on the paper's VCM, 1024-tick blocks);
+//   - the library's own loop alone, each version the machine has at its lane count
+//     (batch::detail::advance_block, one lane group of the BM_BatchedSmlc workload's SMLC on
+//     the paper's VCM, 1024-tick blocks);
 //   - run_batch of 32 such runs at 1024, 50 000 and 150 000 ticks: the slope is the cost per
 //     simulation-sample, the intercept the set-up (validation, modal forms, z tables, groups);
 //   - modal_form() and an 8-lane SMLC's init() (its z table) alone.
@@ -76,38 +77,43 @@ batch::BatchSpec workload(std::int64_t ticks) {  // BM_BatchedSmlc's, on one thr
   b.on_block = [](const batch::LaneBlock&) {};
   return b;
 }
+
+// The loop alone at W lanes (its version: detail::width_of), CPU time per W-lane step.
+template <int W>
+double loop_alone(const ModalForm<8>& f) {
+  constexpr int n = 1024;
+  std::vector<L<W>> d(n), m(n), r(n), e(n), u(n);
+  std::vector<LStatus<W>> st(n);
+  for (int i = 0; i < n; ++i) d[static_cast<std::size_t>(i)] = L<W>(0.01 * std::sin(i * 0.0037));
+  const BlockIo<W> io{d.data(), m.data(), r.data(), e.data(), u.data(), st.data()};
+  auto g = std::make_unique<Group<W, Smlc<W>, ModalPlant<W>>>();
+  for (int l = 0; l < W; ++l) g->plant.set_lane(f, l);
+  std::array<SmlcConfig, W> cf;
+  cf.fill(fig5());
+  if (g->ctrl.init_lanes(cf, 1e-5) != InitStatus::kOk) std::abort();
+  return best_of(7,
+                 [&] {
+                   for (int b = 0; b < 200; ++b) {
+                     BlockAccount<W> acc;
+                     advance_block(*g, n, io, acc);
+                   }
+                 }) /
+         (200.0 * n);
+}
 }  // namespace
 
 int main() {
   const StateSpace ss = vcm_discrete(100e3);
-  // The loop's version run_batch would pick (SMLC_BATCH_ISA, else the machine's best).
-  const std::string isa_name = batch::batch_isa();
-  const Isa isa = isa_name == "avx512f" ? Isa::kAvx512
-                  : isa_name == "avx2"  ? Isa::kAvx2
-                                        : Isa::kBaseline;
   ModalForm<8> f;
   if (!modal_form(ss, f).ok) return 1;
-  {
-    constexpr int n = 1024;
-    std::vector<L> d(n), m(n), r(n), e(n), u(n);
-    std::vector<LStatus> st(n);
-    for (int i = 0; i < n; ++i) d[static_cast<std::size_t>(i)] = L(0.01 * std::sin(i * 0.0037));
-    const BlockIo io{d.data(), m.data(), r.data(), e.data(), u.data(), st.data()};
-    auto g = std::make_unique<Group<Smlc, ModalPlant>>();
-    for (int l = 0; l < W; ++l) g->plant.set_lane(f, l);
-    std::array<SmlcConfig, W> cf;
-    cf.fill(fig5());
-    if (g->ctrl.init_lanes(cf, 1e-5) != InitStatus::kOk) return 2;
-    const double t = best_of(7,
-                             [&] {
-                               for (int b = 0; b < 200; ++b) {
-                                 BlockAccount acc;
-                                 advance_block(*g, n, io, acc, isa);
-                               }
-                             }) /
-                     (200.0 * n);
-    std::printf("loop alone (%s): %.1f ns per 8-lane step, %.2f ns per simulation-sample\n",
-                batch::batch_isa(), t * 1e9, t * 1e9 / W);
+  // Every version the machine has (SMLC_BATCH_ISA selects run_batch's below).
+  for (const char* isa : {"avx512f", "avx2", "x86-64"}) {
+    if (!batch::batch_isa_supported(isa)) continue;
+    const std::string name = isa;
+    const int w = name == "avx512f" ? 8 : name == "avx2" ? 4 : 2;
+    const double t = w == 8 ? loop_alone<8>(f) : w == 4 ? loop_alone<4>(f) : loop_alone<2>(f);
+    std::printf("loop alone (%s): %.1f ns per %d-lane step, %.2f ns per simulation-sample\n", isa,
+                t * 1e9, w, t * 1e9 / w);
   }
   const batch::BatchSpec b0 = workload(1024), b1 = workload(50000), b2 = workload(150000);
   std::size_t sink = 0;
@@ -116,15 +122,15 @@ int main() {
   const double t2 = best_of(3, [&] { sink += batch::run_batch(b2).runs.size(); });
   const double slope = (t2 - t1) / (100000.0 * 32);
   std::printf(
-      "run_batch, 32 runs: 1024 ticks %.2f ms, 50 000 %.2f ms, 150 000 %.2f ms: "
+      "run_batch (%s), 32 runs: 1024 ticks %.2f ms, 50 000 %.2f ms, 150 000 %.2f ms: "
       "%.2f ns per simulation-sample, set-up %.2f ms\n",
-      t0 * 1e3, t1 * 1e3, t2 * 1e3, slope * 1e9, (t1 - slope * 50000 * 32) * 1e3);
+      batch::batch_isa(), t0 * 1e3, t1 * 1e3, t2 * 1e3, slope * 1e9, (t1 - slope * 50000 * 32) * 1e3);
   ModalForm<8> f2;
   std::printf("modal_form: %.3f ms; 8-lane SMLC init (z table): %.3f ms (%zu)\n",
               1e3 * best_of(7, [&] { (void)modal_form(ss, f2); }),
               1e3 * best_of(7,
                             [&] {
-                              auto s = std::make_unique<Smlc>();
+                              auto s = std::make_unique<Smlc<8>>();
                               (void)s->init(fig5(), 1e-5);
                             }),
               sink);

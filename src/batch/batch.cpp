@@ -33,7 +33,6 @@ using detail::LStatus;
 using detail::ModalPlant;
 using detail::Pid;
 using detail::Smlc;
-using detail::W;
 using Form = ModalForm<8>;
 // Ticks per block. The block's lane buffers (input, measurement, reference, e, u: 64 bytes a
 // tick each) are 80 KiB at 256 ticks, where 1024 (the single simulator's block) made 320 KiB
@@ -43,13 +42,14 @@ using Form = ModalForm<8>;
 constexpr std::int64_t kBlock = 256;
 constexpr double kNoBound = std::numeric_limits<double>::max();
 
-// W Eigen matrices seen as one matrix of lanes (for DiscreteLtiStepper<L>::init).
+// W Eigen matrices seen as one matrix of lanes (for DiscreteLtiStepper<L<W>>::init).
+template <int W>
 struct LanePack {
   std::array<const Matrix*, W> m{};
   [[nodiscard]] Eigen::Index rows() const { return m[0]->rows(); }
   [[nodiscard]] Eigen::Index cols() const { return m[0]->cols(); }
-  [[nodiscard]] L operator()(Eigen::Index i, Eigen::Index j) const {
-    L x;
+  [[nodiscard]] L<W> operator()(Eigen::Index i, Eigen::Index j) const {
+    L<W> x;
     for (int l = 0; l < W; ++l) x.set(l, (*m[static_cast<std::size_t>(l)])(i, j));
     return x;
   }
@@ -61,6 +61,7 @@ bool seed_free(const SignalSpec& spec) { return spec.noises.empty() && spec.shap
 // Per-lane generators of one signal. A signal without noise is the same for every seed: it is
 // generated once for the group, by a copy of the batch's generator `shared` (its tables built
 // once per batch, not once per group); a signal without any component is 0, written once.
+template <int W>
 struct LaneSignal {
   std::vector<SignalGenerator> gen;
   std::vector<double> buf;
@@ -80,17 +81,17 @@ struct LaneSignal {
       gen.emplace_back(spec, fs, seeds[static_cast<std::size_t>(l)], name);
     }
   }
-  void fill(std::int64_t n, L* out) {
+  void fill(std::int64_t n, L<W>* out) {
     const auto sz = static_cast<std::size_t>(n);
     if (zero) {
       // The first block is the longest: later blocks read inside what it wrote.
-      if (!written) std::fill(out, out + sz, L(0.0));
+      if (!written) std::fill(out, out + sz, L<W>(0.0));
       written = true;
       return;
     }
     if (gen.size() == 1) {
       gen[0].fill(std::span<double>(buf.data(), sz));
-      for (std::size_t i = 0; i < sz; ++i) out[i] = L(buf[i]);
+      for (std::size_t i = 0; i < sz; ++i) out[i] = L<W>(buf[i]);
       return;
     }
     for (int l = 0; l < W; ++l) {
@@ -109,11 +110,11 @@ struct LaneAccount {
 };
 
 // table_from (SMLC only): a controller whose z table the group's copies (see run_batch).
-template <class Ctrl>
+template <int W, class Ctrl>
 void init_controller(Ctrl& c, const BatchSpec& spec, const std::array<std::size_t, W>& idx,
-                     double dt, const Smlc* table_from) {
+                     double dt, const Smlc<W>* table_from) {
   InitStatus st = InitStatus::kOk;
-  if constexpr (std::is_same_v<Ctrl, Pid>) {
+  if constexpr (std::is_same_v<Ctrl, Pid<W>>) {
     std::array<PidConfig, W> cfg;
     for (int l = 0; l < W; ++l) cfg[l] = spec.runs[idx[l]].controller.pid;
     st = c.init_lanes(cfg, dt);
@@ -131,9 +132,10 @@ void init_controller(Ctrl& c, const BatchSpec& spec, const std::array<std::size_
 }
 
 // Sets up the group's plant lanes (dense: the matrices; modal: each run's form).
-void init_plant(DensePlant& plant, const BatchSpec& spec, const std::array<std::size_t, W>& idx,
+template <int W>
+void init_plant(DensePlant<W>& plant, const BatchSpec& spec, const std::array<std::size_t, W>& idx,
                 const std::vector<Form>& /*forms*/) {
-  LanePack a, b, c, d;
+  LanePack<W> a, b, c, d;
   for (int l = 0; l < W; ++l) {
     const StateSpace& p = spec.runs[idx[static_cast<std::size_t>(l)]].plant;
     a.m[l] = &p.A();
@@ -143,8 +145,9 @@ void init_plant(DensePlant& plant, const BatchSpec& spec, const std::array<std::
   }
   if (!plant.init(a, b, c, d)) throw std::logic_error("smlc: batch plant init failed");
 }
-void init_plant(ModalPlant& plant, const BatchSpec& /*spec*/, const std::array<std::size_t, W>& idx,
-                const std::vector<Form>& forms) {
+template <int W>
+void init_plant(ModalPlant<W>& plant, const BatchSpec& /*spec*/,
+                const std::array<std::size_t, W>& idx, const std::vector<Form>& forms) {
   for (int l = 0; l < W; ++l) {
     if (!plant.set_lane(forms[idx[static_cast<std::size_t>(l)]], l)) {
       throw std::logic_error("smlc: batch modal plant init failed");
@@ -153,13 +156,14 @@ void init_plant(ModalPlant& plant, const BatchSpec& /*spec*/, const std::array<s
 }
 
 // Appends lane l's recorded samples of the block starting at tick k0, up to tick k0 + done.
+template <int W>
 void record_lane(const BatchSpec& spec, int l, std::int64_t k0, std::int64_t done,
-                 const std::vector<L>& be, const std::vector<L>& bu, LaneAccount& ac,
+                 const std::vector<L<W>>& be, const std::vector<L<W>>& bu, LaneAccount& ac,
                  RunResult& res) {
   const std::int64_t first = ac.next_record;
   if (first >= k0 + done) return;
   const auto count = static_cast<std::size_t>((k0 + done - 1 - first) / spec.decimation + 1);
-  const auto grow = [&](std::vector<double>& v, const std::vector<L>& src) {
+  const auto grow = [&](std::vector<double>& v, const std::vector<L<W>>& src) {
     const std::size_t at = v.size();
     v.resize(at + count);
     for (std::size_t j = 0; j < count; ++j) {
@@ -177,10 +181,11 @@ void record_lane(const BatchSpec& spec, int l, std::int64_t k0, std::int64_t don
 // the same order as sim::simulate: sum of u^2 tick by tick, peak |u|) and the status counts.
 // Returns false (nothing done) when a lane stopped before or stops in this block: the per-lane
 // path handles that.
+template <int W>
 bool account_block(const BatchSpec& spec, const std::array<std::size_t, W>& idx, int real,
-                   std::int64_t k0, std::int64_t n, const std::vector<L>& be,
-                   const std::vector<L>& bu, const std::vector<LStatus>& bst,
-                   const BlockAccount& lanes_acc, std::array<LaneAccount, W>& acc,
+                   std::int64_t k0, std::int64_t n, const std::vector<L<W>>& be,
+                   const std::vector<L<W>>& bu, const std::vector<LStatus<W>>& bst,
+                   const BlockAccount<W>& lanes_acc, std::array<LaneAccount, W>& acc,
                    std::vector<RunResult>& results) {
   for (int l = 0; l < real; ++l) {
     if (!acc[static_cast<std::size_t>(l)].running || !lanes_acc.ok[l]) return false;
@@ -189,8 +194,10 @@ bool account_block(const BatchSpec& spec, const std::array<std::size_t, W>& idx,
   for (std::int64_t i = 0; i < n; ++i) {
     const auto k = static_cast<std::size_t>(i);
     // The W statuses as one word: all kOk (0) in the common case.
-    std::uint64_t word = 0;
-    static_assert(sizeof(LStatus) == sizeof(word) && StepStatus::kOk == StepStatus{0});
+    std::conditional_t<W == 8, std::uint64_t,
+                       std::conditional_t<W == 4, std::uint32_t, std::uint16_t>>
+        word = 0;
+    static_assert(sizeof(LStatus<W>) == sizeof(word) && StepStatus::kOk == StepStatus{0});
     std::memcpy(&word, bst[k].data(), sizeof word);
     if (word == 0) continue;
     for (int l = 0; l < W; ++l) {
@@ -205,24 +212,24 @@ bool account_block(const BatchSpec& spec, const std::array<std::size_t, W>& idx,
     ac.u_peak = lanes_acc.u_peak[l];
     res.nonfinite_measurements += nonfinite[l];
     res.saturated_ticks += saturated[l];
-    record_lane(spec, l, k0, n, be, bu, ac, res);
+    record_lane<W>(spec, l, k0, n, be, bu, ac, res);
     res.ticks_completed = k0 + n;
   }
   return true;
 }
 
 // What the groups of a batch share, built once by run_batch (besides the z tables, passed to
-// each group): the generators of the signals that do not depend on the seed, the loop's version.
+// each group): the generators of the signals that do not depend on the seed.
 struct Shared {
   std::array<std::optional<SignalGenerator>, 3> signal;  // input, measurement, reference
-  detail::Isa isa = detail::Isa::kBaseline;
 };
 
 // A worker's block buffers, reused by every group it runs: a group's own, zeroed and touched
 // for the first time, cost a fifth of a short batch (memset and page faults in a profile).
+template <int W>
 struct Workspace {
-  std::vector<L> d, m, r, e, u;
-  std::vector<LStatus> st;
+  std::vector<L<W>> d, m, r, e, u;
+  std::vector<LStatus<W>> st;
   std::vector<double> lane_e, lane_u;  // W x kBlock: each lane's block for on_block, by lane
   Workspace()
       : d(kBlock),
@@ -236,16 +243,16 @@ struct Workspace {
 };
 
 // Runs one lane group: runs idx[0..real) (spare lanes repeat the last one).
-template <class Ctrl, class Plant>
+template <int W, class Ctrl, class Plant>
 void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
                const std::array<std::size_t, W>& idx, int real, const Shared& shared,
-               const Smlc* table_from, Workspace& ws, std::vector<RunResult>& results) {
+               const Smlc<W>* table_from, Workspace<W>& ws, std::vector<RunResult>& results) {
   const double fs = spec.sample_rate_hz;
   const double dt = 1.0 / fs;
-  auto group = std::make_unique<Group<Ctrl, Plant>>();
-  Group<Ctrl, Plant>& g = *group;
-  init_plant(g.plant, spec, idx, forms);
-  init_controller(g.ctrl, spec, idx, dt, table_from);
+  auto group = std::make_unique<Group<W, Ctrl, Plant>>();
+  Group<W, Ctrl, Plant>& g = *group;
+  init_plant<W>(g.plant, spec, idx, forms);
+  init_controller<W>(g.ctrl, spec, idx, dt, table_from);
   g.sensor.resolution_um = spec.sensor.resolution_um;
   g.sensor.inv_resolution = spec.sensor.resolution_um > 0 ? 1.0 / spec.sensor.resolution_um : 0.0;
   g.sensor.delay = spec.sensor.delay_samples;
@@ -255,15 +262,15 @@ void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
   std::array<std::uint64_t, W> seeds{};
   for (int l = 0; l < W; ++l) seeds[l] = spec.runs[idx[l]].seed;
   const auto sig = [&](std::size_t i) { return shared.signal[i] ? &*shared.signal[i] : nullptr; };
-  LaneSignal gin(spec.input_disturbance, fs, seeds, "input_disturbance", sig(0));
-  LaneSignal gmeas(spec.measurement, fs, seeds, "measurement", sig(1));
-  LaneSignal gref(spec.reference, fs, seeds, "reference", sig(2));
+  LaneSignal<W> gin(spec.input_disturbance, fs, seeds, "input_disturbance", sig(0));
+  LaneSignal<W> gmeas(spec.measurement, fs, seeds, "measurement", sig(1));
+  LaneSignal<W> gref(spec.reference, fs, seeds, "reference", sig(2));
 
   const auto nb = static_cast<std::size_t>(kBlock);
-  std::vector<L>&bd = ws.d, &bm = ws.m, &br = ws.r, &be = ws.e, &bu = ws.u;
-  std::vector<LStatus>& bst = ws.st;
-  const BlockIo io{bd.data(), bm.data(), br.data(), be.data(), bu.data(), bst.data()};
-  L bounds;  // per lane (a run's own bound, else the batch's), as simulate() is given it
+  std::vector<L<W>>&bd = ws.d, &bm = ws.m, &br = ws.r, &be = ws.e, &bu = ws.u;
+  std::vector<LStatus<W>>& bst = ws.st;
+  const BlockIo<W> io{bd.data(), bm.data(), br.data(), be.data(), bu.data(), bst.data()};
+  L<W> bounds;  // per lane (a run's own bound, else the batch's), as simulate() is given it
   for (int l = 0; l < W; ++l) {
     const std::optional<double>& own = spec.runs[idx[static_cast<std::size_t>(l)]].bound_um;
     const double b = own ? *own : spec.bound_um;
@@ -273,7 +280,7 @@ void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
   std::array<LaneAccount, W> acc{};
   std::array<std::int64_t, W> lane_done{};
   // Each running lane's values of the block, streamed to on_block: the block's lane vectors
-  // turned into one array per lane in one pass (one pass per lane read the block 8 times).
+  // turned into one array per lane in one pass (one pass per lane read the block W times).
   const auto stream = [&](std::int64_t k0) {
     if (!spec.on_block) return;
     const auto most =
@@ -302,15 +309,15 @@ void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
     gmeas.fill(n, bm.data());
     gref.fill(n, br.data());
     // The loop's sums start from each lane's totals so far (spare lanes: their run's).
-    BlockAccount lanes_acc;
+    BlockAccount<W> lanes_acc;
     lanes_acc.bound = bounds;
     for (int l = 0; l < W; ++l) {
       const LaneAccount& ac = acc[static_cast<std::size_t>(std::min(l, real - 1))];
       lanes_acc.sum_u2.set(l, ac.sum_u2);
       lanes_acc.u_peak.set(l, ac.u_peak);
     }
-    detail::advance_block(g, n, io, lanes_acc, shared.isa);
-    if (account_block(spec, idx, real, k0, n, be, bu, bst, lanes_acc, acc, results)) {
+    detail::advance_block(g, n, io, lanes_acc);
+    if (account_block<W>(spec, idx, real, k0, n, be, bu, bst, lanes_acc, acc, results)) {
       lane_done.fill(n);
       stream(k0);
       continue;
@@ -344,7 +351,7 @@ void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
         ac.sum_u2 += u * u;
         ac.u_peak = std::max(ac.u_peak, std::abs(u));
       }
-      record_lane(spec, l, k0, done, be, bu, ac, res);
+      record_lane<W>(spec, l, k0, done, be, bu, ac, res);
       res.ticks_completed = k0 + done;
       lane_done[static_cast<std::size_t>(l)] = done;
       any_running = any_running || ac.running;
@@ -378,6 +385,7 @@ bool same_group(const RunSpec& a, const RunSpec& b, bool modal_a, bool modal_b) 
          (x.boundary_layer > 0) == (y.boundary_layer > 0) && (x.u_limit_a > 0) == (y.u_limit_a > 0);
 }
 
+template <int W>
 struct GroupPlan {
   std::array<std::size_t, W> idx{};
   int real = 0;
@@ -386,7 +394,8 @@ struct GroupPlan {
 };
 
 // forms[i]: run i's modal form; modal_ok[i]: whether it verified (sim::init_lti_plant's rule).
-std::vector<GroupPlan> plan_groups(const BatchSpec& spec, const std::vector<char>& modal_ok) {
+template <int W>
+std::vector<GroupPlan<W>> plan_groups(const BatchSpec& spec, const std::vector<char>& modal_ok) {
   std::vector<std::vector<std::size_t>> classes;
   for (std::size_t i = 0; i < spec.runs.size(); ++i) {
     auto it = std::find_if(classes.begin(), classes.end(), [&](const auto& cls) {
@@ -399,10 +408,10 @@ std::vector<GroupPlan> plan_groups(const BatchSpec& spec, const std::vector<char
       it->push_back(i);
     }
   }
-  std::vector<GroupPlan> plans;
+  std::vector<GroupPlan<W>> plans;
   for (const auto& cls : classes) {
     for (std::size_t first = 0; first < cls.size(); first += W) {
-      GroupPlan p;
+      GroupPlan<W> p;
       p.kind = spec.runs[cls[first]].controller.kind;
       p.modal = modal_ok[cls[first]] != 0;
       p.real = static_cast<int>(std::min<std::size_t>(W, cls.size() - first));
@@ -413,6 +422,76 @@ std::vector<GroupPlan> plan_groups(const BatchSpec& spec, const std::vector<char
     }
   }
   return plans;
+}
+
+// Plans and runs the batch's lane groups at W lanes (the lane count of the loop's version).
+template <int W>
+void run_at(const BatchSpec& spec, const std::vector<Form>& forms,
+            const std::vector<char>& modal_ok, const Shared& shared, BatchResult& out) {
+  const std::vector<GroupPlan<W>> plans = plan_groups<W>(spec, modal_ok);
+  out.groups = static_cast<int>(plans.size());
+  // The z table once per class of SMLC groups with the same table (a seed sweep: once), in a
+  // controller of its own that each group's copies it from.
+  std::vector<std::unique_ptr<Smlc<W>>> tables;
+  std::vector<const Smlc<W>*> table_of(plans.size(), nullptr);  // per group plan (null: PD)
+  for (std::size_t gi = 0; gi < plans.size(); ++gi) {
+    if (plans[gi].kind != sim::ControllerKind::kSmlc) continue;
+    const SmlcConfig& c = spec.runs[plans[gi].idx[0]].controller.smlc;
+    auto it = std::find_if(tables.begin(), tables.end(),
+                           [&](const auto& t) { return Smlc<W>::same_table(t->config(), c); });
+    if (it == tables.end()) {
+      tables.push_back(std::make_unique<Smlc<W>>());
+      if (tables.back()->init(c, out.sample_time_s) != InitStatus::kOk) {
+        throw std::logic_error("smlc: batch controller init refused a validated run");
+      }
+      it = std::prev(tables.end());
+    }
+    table_of[gi] = it->get();
+  }
+  int threads =
+      spec.threads == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : spec.threads;
+  threads = std::clamp(threads, 1, std::max(1, out.groups));
+  // Each group writes only its own runs' results: no sharing between the workers.
+  auto work = [&](int t) {
+    Workspace<W> ws;
+    for (std::size_t gi = static_cast<std::size_t>(t); gi < plans.size();
+         gi += static_cast<std::size_t>(threads)) {
+      const GroupPlan<W>& p = plans[gi];
+      const bool pid = p.kind == sim::ControllerKind::kPid;
+      if (pid && p.modal) {
+        run_group<W, Pid<W>, ModalPlant<W>>(spec, forms, p.idx, p.real, shared, nullptr, ws,
+                                            out.runs);
+      } else if (pid) {
+        run_group<W, Pid<W>, DensePlant<W>>(spec, forms, p.idx, p.real, shared, nullptr, ws,
+                                            out.runs);
+      } else if (p.modal) {
+        const Smlc<W>* t = table_of[gi];
+        run_group<W, Smlc<W>, ModalPlant<W>>(spec, forms, p.idx, p.real, shared, t, ws, out.runs);
+      } else {
+        const Smlc<W>* t = table_of[gi];
+        run_group<W, Smlc<W>, DensePlant<W>>(spec, forms, p.idx, p.real, shared, t, ws, out.runs);
+      }
+    }
+  };
+  if (threads == 1) {
+    work(0);
+  } else {
+    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(threads));
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) {
+      pool.emplace_back([&, t] {
+        try {
+          work(t);
+        } catch (...) {
+          errors[static_cast<std::size_t>(t)] = std::current_exception();
+        }
+      });
+    }
+    for (auto& th : pool) th.join();
+    for (auto& e : errors) {
+      if (e) std::rethrow_exception(e);
+    }
+  }
 }
 
 }  // namespace
@@ -475,6 +554,11 @@ const char* batch_isa() noexcept {
   } catch (...) {
     return kIsaNames[static_cast<std::size_t>(best_isa())];
   }
+}
+
+int batch_lanes() noexcept {
+  const std::optional<detail::Isa> isa = isa_of(batch_isa());
+  return detail::width_of(isa ? *isa : detail::Isa::kBaseline);
 }
 
 bool batch_isa_supported(std::string_view isa) noexcept {
@@ -578,29 +662,7 @@ BatchResult run_batch(const BatchSpec& spec) {
       modal_ok[i] = modal_ok[it->second];
     }
   }
-  const std::vector<GroupPlan> plans = plan_groups(spec, modal_ok);
-  out.groups = static_cast<int>(plans.size());
   Shared shared;
-  shared.isa = resolve_isa(spec.isa, nullptr);
-  out.isa = kIsaNames[static_cast<std::size_t>(shared.isa)];
-  // The z table once per class of SMLC groups with the same table (a seed sweep: once), in a
-  // controller of its own that each group's copies it from.
-  std::vector<std::unique_ptr<Smlc>> tables;
-  std::vector<const Smlc*> table_of(plans.size(), nullptr);  // per group plan (null: PD)
-  for (std::size_t gi = 0; gi < plans.size(); ++gi) {
-    if (plans[gi].kind != sim::ControllerKind::kSmlc) continue;
-    const SmlcConfig& c = spec.runs[plans[gi].idx[0]].controller.smlc;
-    auto it = std::find_if(tables.begin(), tables.end(),
-                           [&](const auto& t) { return Smlc::same_table(t->config(), c); });
-    if (it == tables.end()) {
-      tables.push_back(std::make_unique<Smlc>());
-      if (tables.back()->init(c, out.sample_time_s) != InitStatus::kOk) {
-        throw std::logic_error("smlc: batch controller init refused a validated run");
-      }
-      it = std::prev(tables.end());
-    }
-    table_of[gi] = it->get();
-  }
   // The signals that do not depend on the seed: one generator for the batch, copied by each
   // group (the same samples: a copy of a fresh generator is a fresh generator).
   const std::array<const SignalSpec*, 3> signals = {&spec.input_disturbance, &spec.measurement,
@@ -612,48 +674,24 @@ BatchResult run_batch(const BatchSpec& spec) {
                                signal_names[i]);
     }
   }
-  int threads =
-      spec.threads == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : spec.threads;
-  threads = std::clamp(threads, 1, std::max(1, out.groups));
-  // Each group writes only its own runs' results: no sharing between the workers.
-  auto work = [&](int t) {
-    Workspace ws;
-    for (std::size_t gi = static_cast<std::size_t>(t); gi < plans.size();
-         gi += static_cast<std::size_t>(threads)) {
-      const GroupPlan& p = plans[gi];
-      const bool pid = p.kind == sim::ControllerKind::kPid;
-      if (pid && p.modal) {
-        run_group<Pid, ModalPlant>(spec, forms, p.idx, p.real, shared, nullptr, ws, out.runs);
-      } else if (pid) {
-        run_group<Pid, DensePlant>(spec, forms, p.idx, p.real, shared, nullptr, ws, out.runs);
-      } else if (p.modal) {
-        const Smlc* t = table_of[gi];
-        run_group<Smlc, ModalPlant>(spec, forms, p.idx, p.real, shared, t, ws, out.runs);
-      } else {
-        const Smlc* t = table_of[gi];
-        run_group<Smlc, DensePlant>(spec, forms, p.idx, p.real, shared, t, ws, out.runs);
-      }
-    }
-  };
-  if (threads == 1) {
-    work(0);
-  } else {
-    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(threads));
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) {
-      pool.emplace_back([&, t] {
-        try {
-          work(t);
-        } catch (...) {
-          errors[static_cast<std::size_t>(t)] = std::current_exception();
-        }
-      });
-    }
-    for (auto& th : pool) th.join();
-    for (auto& e : errors) {
-      if (e) std::rethrow_exception(e);
-    }
+  const detail::Isa isa = resolve_isa(spec.isa, nullptr);
+  out.isa = kIsaNames[static_cast<std::size_t>(isa)];
+  out.lanes = detail::width_of(isa);
+#if defined(SMLC_SANITIZE)
+  run_at<detail::width_of(detail::Isa::kBaseline)>(spec, forms, modal_ok, shared, out);
+#else
+  switch (isa) {
+    case detail::Isa::kAvx512:
+      run_at<detail::width_of(detail::Isa::kAvx512)>(spec, forms, modal_ok, shared, out);
+      break;
+    case detail::Isa::kAvx2:
+      run_at<detail::width_of(detail::Isa::kAvx2)>(spec, forms, modal_ok, shared, out);
+      break;
+    case detail::Isa::kBaseline:
+      run_at<detail::width_of(detail::Isa::kBaseline)>(spec, forms, modal_ok, shared, out);
+      break;
   }
+#endif
   return out;
 }
 

@@ -3,26 +3,23 @@
 #include "lane_loop_body.hpp"
 
 namespace smlc::batch::detail {
-namespace {
 
-SMLC_BATCH_VERSIONS(advance_pid_dense,
-                    (Group<Pid, DensePlant> & g, std::int64_t n, const BlockIo& io,
-                     BlockAccount& acc),
-                    advance<0>(g, n, io, acc))
-SMLC_BATCH_VERSIONS(advance_pid_modal,
-                    (Group<Pid, ModalPlant> & g, std::int64_t n, const BlockIo& io,
-                     BlockAccount& acc),
-                    advance<0>(g, n, io, acc))
+// PD/PID at W lanes on plant kind P. (The attributes go on a function of this file's own: on
+// advance_block, declared in lane_loop.hpp without them, C++ would make it another version of
+// a multiversioned function.)
+#define SMLC_BATCH_PID_LOOP_AT(W, ATTR, P)                                               \
+  namespace {                                                                            \
+  ATTR void advance_pid(Group<W, Pid<W>, P<W>>& g, std::int64_t n, const BlockIo<W>& io, \
+                        BlockAccount<W>& acc) noexcept {                                 \
+    advance<0>(g, n, io, acc);                                                           \
+  }                                                                                      \
+  }                                                                                      \
+  void advance_block(Group<W, Pid<W>, P<W>>& g, std::int64_t n, const BlockIo<W>& io,    \
+                     BlockAccount<W>& acc) noexcept {                                    \
+    advance_pid(g, n, io, acc);                                                          \
+  }
 
-}  // namespace
-
-void advance_block(Group<Pid, DensePlant>& g, std::int64_t n, const BlockIo& io, BlockAccount& acc,
-                   Isa isa) noexcept {
-  SMLC_BATCH_PICK(advance_pid_dense, isa, (g, n, io, acc));
-}
-void advance_block(Group<Pid, ModalPlant>& g, std::int64_t n, const BlockIo& io, BlockAccount& acc,
-                   Isa isa) noexcept {
-  SMLC_BATCH_PICK(advance_pid_modal, isa, (g, n, io, acc));
-}
+SMLC_BATCH_VERSIONS(SMLC_BATCH_PID_LOOP_AT, DensePlant)
+SMLC_BATCH_VERSIONS(SMLC_BATCH_PID_LOOP_AT, ModalPlant)
 
 }  // namespace smlc::batch::detail

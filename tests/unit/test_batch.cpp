@@ -301,8 +301,13 @@ TEST(Batch, EveryVersionOfTheLoopGivesTheSameBits) {
   b.isa = "x86-64";
   const smlc::batch::BatchResult base = smlc::batch::run_batch(b);
   EXPECT_STREQ(base.isa, "x86-64");
-  // SMLC, PD and limited PD, each on the modal and on the dense stepper
-  EXPECT_EQ(base.groups, 6);
+  // SMLC, PD and limited PD, each on the modal and on the dense stepper: classes of 8 (SMLC,
+  // modal), 4 (SMLC, dense) and 1 (each PD), in groups of the version's lane count.
+  const auto groups_of = [](int lanes) {
+    return (8 + lanes - 1) / lanes + (4 + lanes - 1) / lanes + 4;
+  };
+  EXPECT_EQ(base.lanes, 2);
+  EXPECT_EQ(base.groups, groups_of(2));
   for (const auto& r : base.runs) {
     EXPECT_EQ(r.ticks_completed, b.ticks) << "a run stopped early: less to compare";
   }
@@ -312,6 +317,8 @@ TEST(Batch, EveryVersionOfTheLoopGivesTheSameBits) {
     b.isa = isa;
     const smlc::batch::BatchResult got = smlc::batch::run_batch(b);
     EXPECT_STREQ(got.isa, isa);
+    EXPECT_EQ(got.lanes, std::string(isa) == "avx2" ? 4 : 8);
+    EXPECT_EQ(got.groups, groups_of(got.lanes));
     for (std::size_t i = 0; i < b.runs.size(); ++i) {
       EXPECT_EQ(first_difference(got.runs[i].e_um, base.runs[i].e_um), -1) << isa << " run " << i;
       EXPECT_EQ(first_difference(got.runs[i].u_a, base.runs[i].u_a), -1) << isa << " run " << i;

@@ -15,6 +15,7 @@
 
 #include "cli_run.hpp"
 #include "scenario_files.hpp"
+#include "smlc/batch/batch.hpp"
 #include "smlc/io/files.hpp"
 
 namespace fs = std::filesystem;
@@ -115,8 +116,12 @@ TEST_F(Cli, BytesDoNotDependOnJobsOrBatchingAndTheEngineIsStated) {
   const std::string header = t.substr(0, t.find('\n'));
   EXPECT_EQ(header.find(",seed,"), header.rfind(",seed,")) << header;
   EXPECT_EQ(t.find("\n0,1,"), header.size()) << t;
-  // 9 PD baselines, then 9 SMLC runs: 2 lane groups each.
-  EXPECT_NE(two.out.find("9 runs on the batched engine (4 lane groups of 8"), std::string::npos)
+  // 9 PD baselines, then 9 SMLC runs, each in groups of the loop version's lane count.
+  const int w = smlc::batch::batch_lanes();
+  EXPECT_NE(
+      two.out.find("9 runs on the batched engine (" + std::to_string(2 * ((9 + w - 1) / w)) +
+                   " lane groups of " + std::to_string(w) + ", " + smlc::batch::batch_isa() + ")"),
+      std::string::npos)
       << two.out;
   EXPECT_NE(single.out.find("9 runs on the single simulator: the single simulator was asked for"),
             std::string::npos)
@@ -126,7 +131,7 @@ TEST_F(Cli, BytesDoNotDependOnJobsOrBatchingAndTheEngineIsStated) {
   const Result base = sh("SMLC_BATCH_ISA=x86-64 smlc sweep" + args + " --jobs 2 --out b", dir_);
   ASSERT_EQ(base.code, 0) << base.out;
   EXPECT_EQ(t, smlc::io::read_text_file(dir_ / "b/sweep.csv"));
-  EXPECT_NE(base.out.find("lane groups of 8, x86-64)"), std::string::npos) << base.out;
+  EXPECT_NE(base.out.find("(10 lane groups of 2, x86-64)"), std::string::npos) << base.out;
   const Result bad = sh("SMLC_BATCH_ISA=avx9 smlc sweep" + args + " --out bad", dir_);
   EXPECT_EQ(bad.code, 2) << bad.out;
   EXPECT_NE(bad.out.find("smlc sweep: SMLC_BATCH_ISA = 'avx9': not a version of the batched loop "
