@@ -145,7 +145,10 @@ TEST(Batch, PdAndMixedStructuresMatchSimulate) {
   }
   expect_same_as_simulate(b);
   const smlc::batch::BatchResult got = smlc::batch::run_batch(b);
-  EXPECT_EQ(got.groups, 3) << "PD, SMLC N=20 and SMLC N=25 cannot share lanes";
+  // PD (5 runs), SMLC N=20 (1) and SMLC N=25 (2) cannot share lanes: each class in groups of
+  // the version's lane count (8, 4 or 2: 3, 4 or 5 groups).
+  const int w = got.lanes;
+  EXPECT_EQ(got.groups, (5 + w - 1) / w + 1 + (2 + w - 1) / w) << w << " lanes";
   std::int64_t saturated = 0;
   for (const auto& r : got.runs) saturated += r.saturated_ticks;
   EXPECT_GT(saturated, 0) << "the limit must bind for the saturated path to be compared";
