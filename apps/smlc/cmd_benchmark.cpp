@@ -66,7 +66,8 @@ void add_benchmark_command(CLI::App& app) {
     });
     if (!quiet) std::cerr << "\n";
     std::cout << ieej::format_table(r);
-    std::cout << "wall time " << r.wall_s << " s\n";
+    std::cout << "wall time " << r.wall_s << " s (runs in lane groups of " << r.lanes << " cases, "
+              << r.isa << ")\n";
     if (!opt->out.empty()) {
       ieej::write_outputs(r, opt->out, !opt->no_plots);
       std::cout << "wrote " << opt->out << "/summary.json, report.md, rro_table.csv"

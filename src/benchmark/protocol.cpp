@@ -4,12 +4,14 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
 
+#include "smlc/batch/batch.hpp"
 #include "smlc/benchmark/ieej.hpp"
 #include "smlc/io/files.hpp"
 
@@ -131,6 +133,14 @@ void validate(const BenchmarkOptions& o) {
   if (o.jobs < 0 || o.jobs > 256) {
     p.push_back("--jobs " + std::to_string(o.jobs) + ": must be 0 (all cores) .. 256");
   }
+  // The lanes' loop version: the option, else the environment's (as the batched engine's).
+  const char* env = std::getenv("SMLC_BATCH_ISA");
+  const std::string isa = !o.isa.empty() ? o.isa : env != nullptr ? env : "";
+  if (!isa.empty() && !batch::batch_isa_supported(isa)) {
+    p.push_back(std::string(o.isa.empty() ? "SMLC_BATCH_ISA (environment)" : "isa") + " = '" + isa +
+                "': not a version of the loop this machine runs (one of avx512f, avx2, " +
+                "x86-64, up to its own: " + batch::batch_isa() + ")");
+  }
   if (!p.empty()) {
     std::string msg;
     for (const auto& s : p) msg += (msg.empty() ? "" : "\n  ") + s;
@@ -163,9 +173,13 @@ BenchmarkResult run_benchmark(const BenchmarkOptions& opt,
   r.sensitivity_hz.assign(fs.data(), fs.data() + fs.size());
   r.sensitivity_db.resize(nc);
   std::vector<LoopSummary> loops(nc);
-  // Tasks: one analysis per case (margins, |S|, bound), then one simulation per case and
-  // controller (the plug-in's factor with it).
-  const std::size_t total = nc + nc * nk;
+  // Tasks: one analysis per case (margins, |S|, bound), then per controller the cases' runs in
+  // lane groups of simulate_lanes() cases (the plug-in's factor of each case with them).
+  const auto lanes = static_cast<std::size_t>(simulate_lanes(opt.isa));
+  r.lanes = static_cast<int>(lanes);
+  r.isa = opt.isa.empty() ? batch::batch_isa() : opt.isa;
+  const std::size_t groups = (nc + lanes - 1) / lanes;
+  const std::size_t total = nc + groups * nk;
   std::atomic<std::size_t> next{0};
   std::atomic<int> done{0};
   std::mutex mu;
@@ -188,14 +202,22 @@ BenchmarkResult run_benchmark(const BenchmarkOptions& opt,
           r.bounds[t] = cancellation_bound(m, repeatable_runout(r.table, opt.seed, cases[t]));
         } else {
           const std::size_t i = t - nc;
-          const std::size_t c = i / nk;
-          const std::string& name = opt.controllers[i % nk];
-          const IeejModel m = ieej_case(cases[c]);
-          BenchmarkRow& row = r.rows[i];
+          const std::size_t k = i / groups;  // controller
+          const std::size_t first = i % groups * lanes;
+          const std::string& name = opt.controllers[k];
           const bool learn = name == "smlc";
-          row.metrics = simulate_case(m, r.table, learn ? &opt.plugin : nullptr, ro);
-          row.metrics.controller = name;
-          if (learn) row.predicted_factor = plugin_floquet_factor(m, opt.plugin);
+          std::vector<IeejModel> models;
+          for (std::size_t c = first; c < std::min(nc, first + lanes); ++c) {
+            models.push_back(ieej_case(cases[c]));
+          }
+          const std::vector<CaseMetrics> got =
+              simulate_cases(models, r.table, learn ? &opt.plugin : nullptr, ro, opt.isa);
+          for (std::size_t j = 0; j < models.size(); ++j) {
+            BenchmarkRow& row = r.rows[(first + j) * nk + k];  // case-major
+            row.metrics = got[j];
+            row.metrics.controller = name;
+            if (learn) row.predicted_factor = plugin_floquet_factor(models[j], opt.plugin);
+          }
         }
       } catch (...) {
         std::lock_guard<std::mutex> lock(mu);

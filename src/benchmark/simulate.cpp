@@ -1,35 +1,35 @@
-// The IEEJ benchmark's time-domain loop: the baseline's fixed structure (PID at Ts, four notches
+// The IEEJ benchmark's time-domain runs: the baseline's fixed structure (PID at Ts, four notches
 // and the plant at Tu = Ts/2 with the exact 10 us delay), its disturbances from seeded streams,
-// the SMLC plug-in, and the protocol's metrics. Setup allocates; the sample loop does not.
+// the SMLC plug-in (the loop itself: case_loop.hpp), and the protocol's metrics. Setup
+// allocates; the sample loop does not.
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <optional>
+#include <span>
 #include <stdexcept>
 
+#include "case_loop.hpp"
+#include "smlc/batch/batch.hpp"
 #include "smlc/benchmark/ieej.hpp"
 #include "smlc/disturbance/random.hpp"
 #include "smlc/kernel/smlc.hpp"
 
 namespace smlc::ieej {
 
+using detail::CaseSetup;
+using detail::Mode;
+using detail::PluginSetup;
+
 namespace {
 
 constexpr int kHalf = kSectors / 2;
-constexpr double kSensorSigma = 0.015;    // track per Ts sample
-constexpr double kForceSigma = 1.414e-4;  // A per Tu sample
-constexpr double kDiscardS = 0.010;       // the protocol discards t < 10 ms
-constexpr double kDivergedTrack = 1e3;    // |PES| beyond this: the loop diverged
+constexpr double kDiscardS = 0.010;  // the protocol discards t < 10 ms
 constexpr std::array<double, 9> kFlutterHz = {750, 780, 900, 1020, 1080, 1230, 1800, 3000, 5000};
 constexpr std::array<double, 9> kFlutterZeta = {.01, .01, .01, .01, .005, .01, .005, .002, .002};
-constexpr std::array<double, 9> kFlutterAmp = {.09, .17, .20, .17, .06, .09, .06, .06, .12};
 
-// A second-order block x+ = Phi x + g0 u + g1 u_prev, y = c0 x0 + c1 x1.
-struct Mode {
-  double p00, p01, p10, p11, g00, g01, g10, g11, c0, c1;
-};
-
-Mode plant_mode(const IeejModel& m, int i) {
+Mode<double> plant_mode(const IeejModel& m, int i) {
   const double w = 2.0 * M_PI * m.fn_hz[static_cast<std::size_t>(i)];
   Matrix a(2, 2), b(2, 1), c(1, 2);
   a << 0, 1, -w * w, -2.0 * m.zeta[static_cast<std::size_t>(i)] * w;
@@ -42,7 +42,7 @@ Mode plant_mode(const IeejModel& m, int i) {
           d.B()(1, 0), d.A()(0, 2), d.A()(1, 2), 1.0,         0.0};
 }
 
-Mode flutter_mode(int f) {
+Mode<double> flutter_mode(int f) {
   const std::size_t i = static_cast<std::size_t>(f);
   const double w = 2.0 * M_PI * kFlutterHz[i];
   const double z = kFlutterZeta[i];
@@ -54,15 +54,6 @@ Mode flutter_mode(int f) {
   return {d.A()(0, 0), d.A()(0, 1), d.A()(1, 0), d.A()(1, 1), d.B()(0, 0),
           d.B()(1, 0), 0,           0,           d.C()(0, 0), d.C()(0, 1)};
 }
-
-struct Notch {
-  double a00, a01, b0, c0, c1, d;
-};
-constexpr std::array<Notch, 4> kNotches = {{{1.606, -0.8177, 0.935, -0.1059, 0.1206, 0.935},
-                                            {1.533, -0.8506, 0.9308, -0.1097, 0.1333, 0.9308},
-                                            {0.8627, -0.4936, 0.7434, -0.2204, 0.4382, 0.7434},
-                                            {0.2247, -0.4117, 0.6945, 0.01887, 0.5033, 0.6945}}};
-constexpr double kPidB0 = 72.0 / 1665.0, kPidB1 = -141.95 / 1665.0, kPidB2 = 70.0 / 1665.0;
 
 }  // namespace
 
@@ -150,111 +141,142 @@ double plugin_floquet_factor(const IeejModel& m, const PlugInConfig& p) {
   return es.eigenvalues().cwiseAbs().maxCoeff();
 }
 
-CaseMetrics simulate_case(const IeejModel& m, const std::vector<double>& table,
-                          const PlugInConfig* plugin, const RunOptions& o) {
+namespace {
+
+void check_run(const std::vector<double>& table, const RunOptions& o) {
   if (table.size() != static_cast<std::size_t>(kSectors)) {
     throw std::invalid_argument("rro table: must have 220 values");
   }
   if (o.revolutions < 2) throw std::invalid_argument("revolutions: must be >= 2");
-  // --- setup (allocates)
-  std::array<Mode, kModes> modes{};
-  for (int i = 0; i < kModes; ++i) modes[static_cast<std::size_t>(i)] = plant_mode(m, i);
-  std::array<Mode, 9> flutter{};
-  for (int f = 0; f < 9; ++f) flutter[static_cast<std::size_t>(f)] = flutter_mode(f);
-  const std::vector<double> rro =
-      o.harmonics ? repeatable_runout(table, o.seed, m.case_number) : table;
+}
+
+// Case m's part of the loop (allocates): its modes, its runout, its streams seeded from
+// (seed, case) only, so that both controllers see the same noise.
+void setup_case(const IeejModel& m, const std::vector<double>& table, const RunOptions& o,
+                CaseSetup& c) {
+  for (int i = 0; i < kModes; ++i) c.modes[static_cast<std::size_t>(i)] = plant_mode(m, i);
+  c.rro = o.harmonics ? repeatable_runout(table, o.seed, m.case_number) : table;
   const std::uint64_t base = derive_seed(o.seed, static_cast<std::uint64_t>(m.case_number));
-  PortableNormal sensor(derive_seed(base, 0)), force(derive_seed(base, 1));
-  std::array<PortableNormal, 9> flutter_rng;
-  for (int f = 0; f < 9; ++f)
-    flutter_rng[static_cast<std::size_t>(f)].seed(derive_seed(base, 2 + f));
-  Regressor reg;
-  std::vector<double> coeff;
-  double kl_dt = 0, leak_dt = 0;
-  int lead = 0;
-  if (plugin) {
-    reg = make_regressor(*plugin);
-    coeff.assign(static_cast<std::size_t>(plugin->N), 0.0);
-    kl_dt = plugin->KL * kSampleTimeS;
-    leak_dt = plugin->leakage_per_s * kSampleTimeS * plugin->N;
-    lead = plugin->lead_samples;
-  }
+  c.sensor.seed(derive_seed(base, 0));
+  c.force.seed(derive_seed(base, 1));
+  for (int f = 0; f < 9; ++f) c.flutter[static_cast<std::size_t>(f)].seed(derive_seed(base, 2 + f));
+}
+
+std::array<Mode<double>, 9> flutter_modes() {
+  std::array<Mode<double>, 9> flutter{};
+  for (int f = 0; f < 9; ++f) flutter[static_cast<std::size_t>(f)] = flutter_mode(f);
+  return flutter;
+}
+
+std::optional<PluginSetup> setup_plugin(const PlugInConfig* plugin) {
+  if (!plugin) return std::nullopt;
+  PluginSetup p;
+  p.reg = make_regressor(*plugin);
+  p.kl_dt = plugin->KL * kSampleTimeS;
+  p.leak_dt = plugin->leakage_per_s * kSampleTimeS * plugin->N;
+  p.lead = plugin->lead_samples;
+  return p;
+}
+
+// The protocol's metrics of one case from its PES (`stopped` >= 0: it diverged there).
+CaseMetrics case_metrics(const IeejModel& m, bool learn, const RunOptions& o,
+                         const std::vector<double>& pes, long stopped);
+
+}  // namespace
+
+CaseMetrics simulate_case(const IeejModel& m, const std::vector<double>& table,
+                          const PlugInConfig* plugin, const RunOptions& o) {
+  check_run(table, o);
+  // --- setup (allocates)
+  CaseSetup c;
+  setup_case(m, table, o, c);
+  const std::optional<PluginSetup> p = setup_plugin(plugin);
   const long total = static_cast<long>(o.revolutions) * kSectors;
   std::vector<double> pes(static_cast<std::size_t>(total), 0.0);
-  std::array<double, 2 * kModes> x{};
-  std::array<double, 18> xf{};
-  std::array<double, 8> xn{};
-  double u_prev = 0, s1 = 0, s2 = 0;
+  // --- the sample loop (no allocation)
+  std::array<long, 1> stopped{};
+  detail::run_loop<double>({&c}, p ? &*p : nullptr, flutter_modes(), o.noise, total, {pes.data()},
+                           stopped);
+  return case_metrics(m, plugin != nullptr, o, pes, stopped[0]);
+}
+
+namespace {
+
+template <int W>
+void simulate_group(std::span<const IeejModel> models, const std::vector<double>& table,
+                    const PluginSetup* plugin, const RunOptions& o,
+                    const std::array<Mode<double>, 9>& flutter, std::vector<CaseMetrics>& out) {
+  const long total = static_cast<long>(o.revolutions) * kSectors;
+  std::array<CaseSetup, W> cs;
+  std::array<CaseSetup*, W> lanes{};
+  std::vector<std::vector<double>> pes(W);
+  std::array<double*, W> rows{};
+  const int real = static_cast<int>(models.size());
+  for (int l = 0; l < W; ++l) {
+    const auto ul = static_cast<std::size_t>(l);
+    // Spare lanes run the group's last case again (results discarded).
+    setup_case(models[static_cast<std::size_t>(std::min(l, real - 1))], table, o, cs[ul]);
+    lanes[ul] = &cs[ul];
+    pes[ul].assign(static_cast<std::size_t>(total), 0.0);
+    rows[ul] = pes[ul].data();
+  }
+  std::array<long, W> stopped{};
+  detail::run_loop_lanes(lanes, plugin, flutter, o.noise, total, rows, stopped);
+  for (int l = 0; l < real; ++l) {
+    const auto ul = static_cast<std::size_t>(l);
+    out.push_back(case_metrics(models[ul], plugin != nullptr, o, pes[ul], stopped[ul]));
+  }
+}
+
+}  // namespace
+
+int simulate_lanes(std::string_view isa) {
+  if (isa.empty()) return batch::batch_lanes();
+  if (!batch::batch_isa_supported(isa)) {
+    throw std::invalid_argument(
+        "isa = '" + std::string(isa) + "': not a version of the loop this " +
+        "machine (or build) runs (avx512f, avx2, x86-64; here at most " + batch::batch_isa() + ")");
+  }
+  return isa == "avx512f" ? 8 : isa == "avx2" ? 4 : 2;
+}
+
+std::vector<CaseMetrics> simulate_cases(std::span<const IeejModel> models,
+                                        const std::vector<double>& table,
+                                        const PlugInConfig* plugin, const RunOptions& o,
+                                        std::string_view isa) {
+  check_run(table, o);
+  const auto w = static_cast<std::size_t>(simulate_lanes(isa));
+  const std::optional<PluginSetup> p = setup_plugin(plugin);
+  const std::array<Mode<double>, 9> flutter = flutter_modes();
+  std::vector<CaseMetrics> out;
+  out.reserve(models.size());
+  for (std::size_t first = 0; first < models.size(); first += w) {
+    const std::span<const IeejModel> g = models.subspan(first, std::min(w, models.size() - first));
+    const PluginSetup* ps = p ? &*p : nullptr;
+#if defined(SMLC_SANITIZE)
+    simulate_group<2>(g, table, ps, o, flutter, out);
+#else
+    if (w == 8) {
+      simulate_group<8>(g, table, ps, o, flutter, out);
+    } else if (w == 4) {
+      simulate_group<4>(g, table, ps, o, flutter, out);
+    } else {
+      simulate_group<2>(g, table, ps, o, flutter, out);
+    }
+#endif
+  }
+  return out;
+}
+
+namespace {
+
+CaseMetrics case_metrics(const IeejModel& m, bool learn, const RunOptions& o,
+                         const std::vector<double>& pes, long stopped) {
+  const long total = static_cast<long>(o.revolutions) * kSectors;
   CaseMetrics r;
   r.case_number = m.case_number;
-  r.controller = plugin ? "smlc" : "baseline";
-  // --- the sample loop (no allocation)
-  long k = 0;
-  for (; k < total; ++k) {
-    const int sector = static_cast<int>(k % kSectors);
-    double y = 0;
-    for (int i = 0; i < kModes; ++i) y += x[static_cast<std::size_t>(2 * i)];
-    double fl = 0, sn = 0;
-    if (o.noise) {
-      for (std::size_t f = 0; f < 9; ++f) {
-        const Mode& q = flutter[f];
-        double& a = xf[2 * f];
-        double& b = xf[2 * f + 1];
-        fl += q.c0 * a + q.c1 * b;
-        const double u = kFlutterAmp[f] * flutter_rng[f]();
-        const double a2 = q.p00 * a + q.p01 * b + q.g00 * u;
-        b = q.p10 * a + q.p11 * b + q.g01 * u;
-        a = a2;
-      }
-      sn = kSensorSigma * sensor();
-    }
-    const double p = y + fl + sn + rro[static_cast<std::size_t>(sector)];
-    pes[static_cast<std::size_t>(k)] = p;
-    if (!std::isfinite(p) || std::abs(p) > kDivergedTrack) {
-      r.stable = false;
-      break;
-    }
-    const double e = -p;
-    // PID, transposed direct form II of (b0 + b1 z^-1 + b2 z^-2) / (1 - z^-1).
-    const double u_pid = kPidB0 * e + s1;
-    s1 = kPidB1 * e + u_pid + s2;
-    s2 = kPidB2 * e;
-    double w = 0;
-    if (plugin) {
-      const std::size_t now = static_cast<std::size_t>(sector * reg.active);
-      for (int a = 0; a < reg.active; ++a) {
-        w += coeff[static_cast<std::size_t>(reg.first[now + a])] * reg.z[now + a];
-      }
-      // c_i <- c_i - K_L dt z_i(t - lead dt) s, with s = -u_pid (the map w -> u_pid is -T).
-      const std::size_t lag =
-          static_cast<std::size_t>((sector - lead + kSectors) % kSectors * reg.active);
-      for (int a = 0; a < reg.active; ++a) {
-        double& c = coeff[static_cast<std::size_t>(reg.first[lag + a])];
-        const double z = reg.z[lag + a];
-        c += kl_dt * z * u_pid - leak_dt * z * c;
-      }
-    }
-    const double v = u_pid + w;
-    for (int sub = 0; sub < 2; ++sub) {
-      double in = v;
-      for (std::size_t j = 0; j < 4; ++j) {
-        const Notch& q = kNotches[j];
-        const double out = q.c0 * xn[2 * j] + q.c1 * xn[2 * j + 1] + q.d * in;
-        const double x0 = q.a00 * xn[2 * j] + q.a01 * xn[2 * j + 1] + q.b0 * in;
-        xn[2 * j + 1] = xn[2 * j];
-        xn[2 * j] = x0;
-        in = out;
-      }
-      const double u = in + (o.noise ? kForceSigma * force() : 0.0);
-      for (std::size_t i = 0; i < static_cast<std::size_t>(kModes); ++i) {
-        const Mode& q = modes[i];
-        const double a = x[2 * i], b = x[2 * i + 1];
-        x[2 * i] = q.p00 * a + q.p01 * b + q.g00 * u + q.g10 * u_prev;
-        x[2 * i + 1] = q.p10 * a + q.p11 * b + q.g01 * u + q.g11 * u_prev;
-      }
-      u_prev = u;
-    }
-  }
+  r.controller = learn ? "smlc" : "baseline";
+  r.stable = stopped < 0;
   if (!r.stable) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     r.nrpe_3sigma_pct = r.rpe_pp_pct = r.pes_3sigma_pct = nan;
@@ -318,5 +340,7 @@ CaseMetrics simulate_case(const IeejModel& m, const std::vector<double>& table,
   }
   return r;
 }
+
+}  // namespace
 
 }  // namespace smlc::ieej

@@ -211,6 +211,16 @@ TEST(IeejRroTable, BadTablesExitTwoAndWriteNothing) {
   EXPECT_EQ(run_cli("benchmark ieej --cases 1 --revolutions 1 --controllers pd", &log), 2) << log;
   EXPECT_NE(log.find("--revolutions 1: must be 2..100000"), std::string::npos) << log;
   EXPECT_NE(log.find("--controllers \"pd\": unknown controller"), std::string::npos) << log;
+  // The version of the lanes' loop the environment asks for, checked with the options.
+  const fs::path isa_out = d / "out_isa";
+  const auto [rc, isa_log] = oracle::run("SMLC_BATCH_ISA=avx9 " + std::string(SMLC_CLI) +
+                                         " benchmark ieej --cases 1 --revolutions 5 --out " +
+                                         isa_out.string());
+  EXPECT_EQ(rc, 2) << isa_log;
+  EXPECT_NE(isa_log.find("SMLC_BATCH_ISA (environment) = 'avx9': not a version of the loop"),
+            std::string::npos)
+      << isa_log;
+  EXPECT_FALSE(fs::exists(isa_out));
   fs::remove_all(d);
 }
 

@@ -2,8 +2,13 @@
 // R = 200, and the SMLC plug-in's learning targets (issue 13) on a subset of cases.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
 
+#include "smlc/batch/batch.hpp"
 #include "smlc/benchmark/ieej.hpp"
 
 namespace {
@@ -87,6 +92,70 @@ TEST(IeejProtocol, FloquetFactorPredictsDivergence) {
   o.noise = false;
   const CaseMetrics m = simulate_case(ieej_case(19), table(), &p, o);
   EXPECT_FALSE(m.stable) << "factor " << f << " but RPEpp " << m.rpe_pp_pct;
+}
+
+// Bit for bit, two doubles (NaN equal to NaN of the same bits).
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+void expect_same_metrics(const CaseMetrics& got, const CaseMetrics& want, const std::string& at) {
+  EXPECT_EQ(got.case_number, want.case_number) << at;
+  EXPECT_EQ(got.stable, want.stable) << at;
+  EXPECT_EQ(got.revolutions_used, want.revolutions_used) << at;
+  EXPECT_TRUE(same_bits(got.nrpe_3sigma_pct, want.nrpe_3sigma_pct)) << at;
+  EXPECT_TRUE(same_bits(got.rpe_pp_pct, want.rpe_pp_pct)) << at;
+  EXPECT_TRUE(same_bits(got.pes_3sigma_pct, want.pes_3sigma_pct)) << at;
+  for (int h = 0; h < 3; ++h) {
+    EXPECT_TRUE(same_bits(got.harmonic_amp_pct[h], want.harmonic_amp_pct[h])) << at << " h" << h;
+  }
+  ASSERT_EQ(got.rpe_pct.size(), want.rpe_pct.size()) << at;
+  ASSERT_EQ(got.nrpe_psd.size(), want.nrpe_psd.size()) << at;
+  for (std::size_t i = 0; i < got.rpe_pct.size(); ++i) {
+    EXPECT_TRUE(same_bits(got.rpe_pct[i], want.rpe_pct[i])) << at << " sector " << i;
+  }
+  for (std::size_t i = 0; i < got.nrpe_psd.size(); ++i) {
+    EXPECT_TRUE(same_bits(got.nrpe_psd[i], want.nrpe_psd[i])) << at << " bin " << i;
+  }
+}
+
+// The cases on SIMD lanes (simulate_cases, what `smlc benchmark ieej` runs) give each case's
+// simulate_case bits, on every version of the loop this machine runs (8, 4 and 2 lanes; the
+// sanitizer build: 2), with the noise on and a partly filled last group. The plug-in at a gain
+// beyond its stable range (FloquetFactorPredictsDivergence) makes some cases diverge, each at
+// its own sample, while the others of the same lane group run on.
+TEST(IeejProtocol, CasesOnLanesGiveEachCasesBits) {
+  PlugInConfig wild = tuned_plugin();
+  wild.N = 50;
+  wild.sp_over_h = 0;
+  wild.lead_samples = 3;
+  wild.KL = 6000;
+  const PlugInConfig tuned = tuned_plugin();
+  RunOptions o;
+  o.revolutions = 120;
+  std::vector<IeejModel> models;
+  for (int c : {19, 1, 15, 30, 5, 22, 10, 2, 27}) models.push_back(ieej_case(c));
+  int compared = 0, stopped = 0, ran_on = 0;
+  for (const char* isa : {"avx512f", "avx2", "x86-64"}) {
+    if (!smlc::batch::batch_isa_supported(isa)) continue;
+    for (const PlugInConfig* p : std::array<const PlugInConfig*, 3>{nullptr, &tuned, &wild}) {
+      const std::vector<CaseMetrics> got = simulate_cases(models, table(), p, o, isa);
+      ASSERT_EQ(got.size(), models.size());
+      for (std::size_t i = 0; i < models.size(); ++i) {
+        const CaseMetrics want = simulate_case(models[i], table(), p, o);
+        expect_same_metrics(got[i], want,
+                            std::string(isa) + " case " + std::to_string(models[i].case_number) +
+                                (p == &wild ? " wild"
+                                 : p        ? " smlc"
+                                            : " baseline"));
+        if (p == &wild) (want.stable ? ran_on : stopped) += 1;
+      }
+      ++compared;
+    }
+  }
+  EXPECT_GE(compared, 3) << "the baseline version runs everywhere";
+  EXPECT_GT(stopped, 0) << "no case diverged: the per-lane stop is not exercised";
+  EXPECT_GT(ran_on, 0) << "every case diverged: lanes running on past a stopped one are not";
+  EXPECT_EQ(simulate_lanes("x86-64"), 2);
+  EXPECT_THROW((void)simulate_cases(models, table(), nullptr, o, "avx9"), std::invalid_argument);
 }
 
 }  // namespace

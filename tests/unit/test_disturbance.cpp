@@ -2,6 +2,7 @@
 // portable random numbers behind them.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <numbers>
@@ -9,6 +10,7 @@
 
 #include "smlc/disturbance/disturbance.hpp"
 #include "smlc/disturbance/random.hpp"
+#include "smlc/kernel/simd_lanes.hpp"
 
 namespace {
 
@@ -47,6 +49,37 @@ TEST(Random, PortableLogMatchesLibm) {
     const double x = u.uniform() + 1e-3;
     EXPECT_NEAR(portable_log(x), std::log(x), 4e-16 * std::abs(std::log(x)) + 2.3e-16) << x;
   }
+}
+
+// PortableNormal::next draws W generators at once with the transform on lanes: each lane gives
+// its generator's own sequence, bit for bit, also when the generators are out of step (some
+// with a cached deviate, some without).
+template <int W>
+void expect_lanes_draw_as_scalars() {
+  std::array<PortableNormal, W> lanes_g, scalar_g;
+  std::array<PortableNormal*, W> ptr{};
+  for (int l = 0; l < W; ++l) {
+    lanes_g[l].seed(derive_seed(7, static_cast<std::uint64_t>(l)));
+    scalar_g[l].seed(derive_seed(7, static_cast<std::uint64_t>(l)));
+    ptr[l] = &lanes_g[l];
+    if (l % 2 == 1) {  // out of step: odd lanes one deviate ahead
+      (void)lanes_g[l]();
+      (void)scalar_g[l]();
+    }
+  }
+  for (int i = 0; i < 2001; ++i) {
+    const smlc::Lanes<double, W> x = PortableNormal::next<smlc::Lanes<double, W>>(ptr);
+    for (int l = 0; l < W; ++l) {
+      const double want = scalar_g[l]();
+      EXPECT_EQ(std::memcmp(&want, &x.v[l], sizeof want), 0) << W << " lanes, lane " << l;
+    }
+  }
+}
+
+TEST(Random, NormalOnLanesDrawsEachGeneratorsOwnSequence) {
+  expect_lanes_draw_as_scalars<8>();
+  expect_lanes_draw_as_scalars<4>();
+  expect_lanes_draw_as_scalars<2>();
 }
 
 TEST(Random, NormalHasUnitVarianceAndZeroMean) {

@@ -10,7 +10,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "smlc/lti/lti.hpp"
@@ -156,6 +158,19 @@ struct CaseMetrics {
 [[nodiscard]] CaseMetrics simulate_case(const IeejModel& m, const std::vector<double>& table,
                                         const PlugInConfig* plugin, const RunOptions& o);
 
+/// The same runs, many cases at once on SIMD lanes (one case per lane, simulate_lanes(isa) cases
+/// per group): each case's metrics are those of simulate_case, bit for bit, in the order of
+/// `models`. isa: the version of the loop, as the batched engine's (smlc/batch/batch.hpp):
+/// "avx512f", "avx2", "x86-64", or "" for batch::batch_isa() (SMLC_BATCH_ISA, else the best the
+/// machine has). Throws std::invalid_argument for a version the machine (or build) cannot run.
+[[nodiscard]] std::vector<CaseMetrics> simulate_cases(std::span<const IeejModel> models,
+                                                      const std::vector<double>& table,
+                                                      const PlugInConfig* plugin,
+                                                      const RunOptions& o,
+                                                      std::string_view isa = "");
+/// Cases per lane group of simulate_cases: 8 (avx512f), 4 (avx2) or 2 (x86-64); "" as there.
+[[nodiscard]] int simulate_lanes(std::string_view isa = "");
+
 }  // namespace smlc::ieej
 
 // --- the whole protocol (smlc benchmark ieej) -----------------------------------------------
@@ -169,6 +184,9 @@ struct BenchmarkOptions {
   std::uint64_t seed = 1;
   int jobs = 0;  ///< 0: the hardware's thread count
   PlugInConfig plugin = tuned_plugin();
+  /// The version of the lanes' loop (simulate_cases): "" = SMLC_BATCH_ISA, else the machine's
+  /// best; the results do not depend on it.
+  std::string isa;
 };
 
 struct BenchmarkRow {
@@ -186,13 +204,16 @@ struct BenchmarkResult {
   std::vector<std::vector<double>> sensitivity_db;  ///< per case, on sensitivity_hz
   std::vector<double> sensitivity_hz;
   double wall_s = 0;
+  int lanes = 0;    ///< cases per lane group of the time-domain runs
+  std::string isa;  ///< the version of their loop that ran
 };
 
 /// Parses "1-30", "1,5,15", "1-5,15"; throws std::invalid_argument naming the text and rule.
 [[nodiscard]] std::vector<int> parse_cases(const std::string& text);
 /// Checks every option (every problem listed: key, value, rule); throws std::invalid_argument.
 void validate(const BenchmarkOptions& o);
-/// Runs every case for every controller on `jobs` threads; progress(done, total) after each.
+/// Runs every case for every controller on `jobs` threads; progress(done, total) after each task
+/// (one case's loop analysis, or one controller's runs of a lane group of cases).
 [[nodiscard]] BenchmarkResult run_benchmark(const BenchmarkOptions& o,
                                             const std::function<void(int, int)>& progress = {});
 /// The table as printed: one line per case and controller, then mean and worst.

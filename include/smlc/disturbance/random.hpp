@@ -7,9 +7,14 @@
 /// last bit differs between C libraries), so the same seed gives the same bits on every
 /// conforming platform built with -ffp-contract=off.
 /// Real-time: the generators are noexcept and allocation-free.
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <random>
+
+#include "smlc/kernel/lanes.hpp"
+#include "smlc/kernel/simd_lanes.hpp"
 
 namespace smlc {
 
@@ -28,26 +33,32 @@ constexpr std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t stream_id)
   return splitmix64_mix(seed + (stream_id + 1) * 0x9E3779B97F4A7C15ULL);
 }
 
+/// ln(m 2^e) from frexp's parts (m in [0.5, 1), e as a double), on a double or on SIMD lanes
+/// (smlc/kernel/simd_lanes.hpp: the same operations per lane, so the same bits): portable_log's
+/// arithmetic. Real-time: yes.
+template <typename S>
+S log_of_frexp(S m, S e) noexcept {
+  const auto low = m < S(0.70710678118654752440);  // m in [sqrt(1/2), sqrt(2)) after this
+  m = lanes::select(low, m * S(2.0), m);
+  e = lanes::select(low, e - S(1.0), e);  // exact: e is a small integer
+  const S f = (m - S(1.0)) / (m + S(1.0));
+  const S f2 = f * f;
+  // Horner over 1/(2n+1), n = 11 .. 0.
+  S p(1.0 / 23.0);
+  for (int n = 10; n >= 0; --n) p = p * f2 + S(1.0 / static_cast<double>(2 * n + 1));
+  constexpr double kLn2Hi = 6.93147180369123816490e-01;  // ln 2 split (fdlibm): hi has
+  constexpr double kLn2Lo = 1.90821492927058770002e-10;  // trailing zeros, e*hi is exact
+  return e * S(kLn2Hi) + (S(2.0) * f * p + e * S(kLn2Lo));
+}
+
 /// Natural logarithm of a positive, finite, normal x from basic IEEE operations only:
 /// x = 2^e m with m in [sqrt(1/2), sqrt(2)), ln m = 2 atanh(f), f = (m - 1)/(m + 1), |f| < 0.172,
 /// summed as an odd series to f^23 (truncation < 1e-19 relative). Accurate to a few ulp and
 /// identical on every IEEE-754 platform. Real-time: yes.
 inline double portable_log(double x) noexcept {
   int e = 0;
-  double m = std::frexp(x, &e);  // exact: x = m 2^e, m in [0.5, 1)
-  if (m < 0.70710678118654752440) {
-    m = m * 2.0;
-    e -= 1;
-  }
-  const double f = (m - 1.0) / (m + 1.0);
-  const double f2 = f * f;
-  // Horner over 1/(2n+1), n = 11 .. 0.
-  double p = 1.0 / 23.0;
-  for (int n = 10; n >= 0; --n) p = p * f2 + 1.0 / static_cast<double>(2 * n + 1);
-  constexpr double kLn2Hi = 6.93147180369123816490e-01;  // ln 2 split (fdlibm): hi has
-  constexpr double kLn2Lo = 1.90821492927058770002e-10;  // trailing zeros, e*hi is exact
-  const double de = static_cast<double>(e);
-  return de * kLn2Hi + (2.0 * f * p + de * kLn2Lo);
+  const double m = std::frexp(x, &e);  // exact: x = m 2^e, m in [0.5, 1)
+  return log_of_frexp(m, static_cast<double>(e));
 }
 
 /// Uniform double in [0, 1) from the top 53 bits of a 64-bit draw.
@@ -75,11 +86,7 @@ class PortableNormal {
       return cached_;
     }
     double u, v, s;
-    do {
-      u = 2.0 * uniform_from_bits(engine_()) - 1.0;
-      v = 2.0 * uniform_from_bits(engine_()) - 1.0;
-      s = u * u + v * v;
-    } while (!(s < 1.0) || s == 0.0);
+    draw_pair(u, v, s);
     const double factor = std::sqrt(-2.0 * portable_log(s) / s);
     cached_ = v * factor;
     has_cached_ = true;
@@ -89,7 +96,57 @@ class PortableNormal {
   /// Uniform double in [0, 1) from the same engine.
   double uniform() noexcept { return uniform_from_bits(engine_()); }
 
+  /// The next deviate of each of W generators at once (lane l: what g[l]() would return), with
+  /// the transform's logarithm and division on SIMD lanes (S = Lanes<double, W>; S = double,
+  /// W = 1 is operator()). The draws of each engine are its own, in its own order; generators
+  /// drawn in step (the usual case) all take their cached value, or all a new pair.
+  template <typename S, std::size_t W>
+  static S next(const std::array<PortableNormal*, W>& g) noexcept {
+    S out(0.0), u(0.0), v(0.0), s(0.5), m(0.5), e(0.0);
+    std::array<bool, W> drew{};
+    bool fresh = false;
+    for (std::size_t l = 0; l < W; ++l) {
+      PortableNormal& n = *g[l];
+      const int lane = static_cast<int>(l);
+      if (n.has_cached_) {
+        n.has_cached_ = false;
+        lanes::set_lane(out, lane, n.cached_);
+        continue;
+      }
+      fresh = drew[l] = true;
+      double ul, vl, sl;
+      n.draw_pair(ul, vl, sl);
+      int el = 0;
+      lanes::set_lane(u, lane, ul);
+      lanes::set_lane(v, lane, vl);
+      lanes::set_lane(s, lane, sl);
+      lanes::set_lane(m, lane, std::frexp(sl, &el));
+      lanes::set_lane(e, lane, static_cast<double>(el));
+    }
+    if (!fresh) return out;
+    const S q = S(-2.0) * log_of_frexp(m, e) / s;
+    for (std::size_t l = 0; l < W; ++l) {
+      PortableNormal& n = *g[l];
+      const int lane = static_cast<int>(l);
+      if (!drew[l]) continue;  // took its cached value
+      const double factor = std::sqrt(lanes::get_lane(q, lane));
+      n.cached_ = lanes::get_lane(v, lane) * factor;
+      n.has_cached_ = true;
+      lanes::set_lane(out, lane, lanes::get_lane(u, lane) * factor);
+    }
+    return out;
+  }
+
  private:
+  // The polar method's accepted point (u, v) in the unit disc, s = u^2 + v^2 in (0, 1).
+  void draw_pair(double& u, double& v, double& s) noexcept {
+    do {
+      u = 2.0 * uniform_from_bits(engine_()) - 1.0;
+      v = 2.0 * uniform_from_bits(engine_()) - 1.0;
+      s = u * u + v * v;
+    } while (!(s < 1.0) || s == 0.0);
+  }
+
   std::mt19937_64 engine_{0};
   double cached_ = 0.0;
   bool has_cached_ = false;
