@@ -166,8 +166,8 @@ void BM_ClosedLoopSmlcDense(benchmark::State& state) {
 }
 BENCHMARK(BM_ClosedLoopSmlcDense)->Apply(add_statistics);
 
-// 32 runs (4 lane groups of 8 on AVX-512, 8 of 4 on AVX2): K and K_L varied by run, the plant gain and first resonance
-// varied by run; 0.5 s each, the error recorded in full.
+// 32 runs (4 lane groups of 8 on AVX-512, 8 of 4 on AVX2): K and K_L varied by run, the plant
+// gain and first resonance varied by run; 0.5 s each, the error recorded in full.
 smlc::batch::BatchSpec batched_workload(int threads) {
   const Workload& w = workload();
   smlc::batch::BatchSpec b;
