@@ -124,7 +124,8 @@ int main() {
   std::printf(
       "run_batch (%s), 32 runs: 1024 ticks %.2f ms, 50 000 %.2f ms, 150 000 %.2f ms: "
       "%.2f ns per simulation-sample, set-up %.2f ms\n",
-      batch::batch_isa(), t0 * 1e3, t1 * 1e3, t2 * 1e3, slope * 1e9, (t1 - slope * 50000 * 32) * 1e3);
+      batch::batch_isa(), t0 * 1e3, t1 * 1e3, t2 * 1e3, slope * 1e9,
+      (t1 - slope * 50000 * 32) * 1e3);
   ModalForm<8> f2;
   std::printf("modal_form: %.3f ms; 8-lane SMLC init (z table): %.3f ms (%zu)\n",
               1e3 * best_of(7, [&] { (void)modal_form(ss, f2); }),

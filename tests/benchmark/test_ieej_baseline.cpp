@@ -213,9 +213,9 @@ TEST(IeejRroTable, BadTablesExitTwoAndWriteNothing) {
   EXPECT_NE(log.find("--controllers \"pd\": unknown controller"), std::string::npos) << log;
   // The version of the lanes' loop the environment asks for, checked with the options.
   const fs::path isa_out = d / "out_isa";
-  const auto [rc, isa_log] = oracle::run("SMLC_BATCH_ISA=avx9 " + std::string(SMLC_CLI) +
-                                         " benchmark ieej --cases 1 --revolutions 5 --out " +
-                                         isa_out.string());
+  const auto [rc, isa_log] =
+      oracle::run("SMLC_BATCH_ISA=avx9 " + std::string(SMLC_CLI) +
+                  " benchmark ieej --cases 1 --revolutions 5 --out " + isa_out.string());
   EXPECT_EQ(rc, 2) << isa_log;
   EXPECT_NE(isa_log.find("SMLC_BATCH_ISA (environment) = 'avx9': not a version of the loop"),
             std::string::npos)
