@@ -53,12 +53,14 @@ struct PluginSetup {
 
 // The loop over `total` samples for W = lanes::width_v<S> cases (cs[l], their streams advanced),
 // the PES of lane l written to pes[l][k] until the lane diverged; stopped[l]: the sample at which
-// it did (-1: never). `flutter`: the nine flutter filters (the same for every case).
+// it did (-1: never). `flutter`: the nine flutter filters (the same for every case). Allocates
+// the plug-in's coefficients before the sample loop (std::bad_alloc passes through); the sample
+// loop itself does not allocate.
 template <typename S>
 void run_loop(const std::array<CaseSetup*, lanes::width_v<S>>& cs, const PluginSetup* plugin,
               const std::array<Mode<double>, 9>& flutter, bool noise, long total,
               const std::array<double*, lanes::width_v<S>>& pes,
-              std::array<long, lanes::width_v<S>>& stopped) noexcept {
+              std::array<long, lanes::width_v<S>>& stopped) {
   constexpr int W = lanes::width_v<S>;
   // Lane l's values of each coefficient and stream.
   std::array<Mode<S>, kModes> modes{};
@@ -179,12 +181,12 @@ void run_loop(const std::array<CaseSetup*, lanes::width_v<S>>& cs, const PluginS
 // simulate_lanes.cpp; the sanitizer build compiles the 2-lane one only, at the baseline.
 void run_loop_lanes(const std::array<CaseSetup*, 8>& cs, const PluginSetup* plugin,
                     const std::array<Mode<double>, 9>& flutter, bool noise, long total,
-                    const std::array<double*, 8>& pes, std::array<long, 8>& stopped) noexcept;
+                    const std::array<double*, 8>& pes, std::array<long, 8>& stopped);
 void run_loop_lanes(const std::array<CaseSetup*, 4>& cs, const PluginSetup* plugin,
                     const std::array<Mode<double>, 9>& flutter, bool noise, long total,
-                    const std::array<double*, 4>& pes, std::array<long, 4>& stopped) noexcept;
+                    const std::array<double*, 4>& pes, std::array<long, 4>& stopped);
 void run_loop_lanes(const std::array<CaseSetup*, 2>& cs, const PluginSetup* plugin,
                     const std::array<Mode<double>, 9>& flutter, bool noise, long total,
-                    const std::array<double*, 2>& pes, std::array<long, 2>& stopped) noexcept;
+                    const std::array<double*, 2>& pes, std::array<long, 2>& stopped);
 
 }  // namespace smlc::ieej::detail

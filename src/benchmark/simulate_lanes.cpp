@@ -16,19 +16,18 @@ namespace smlc::ieej::detail {
 
 // The attributes go on a function of this file's own: on run_loop_lanes, declared without them,
 // C++ would make it another version of a multiversioned function.
-#define SMLC_IEEJ_LOOP_AT(W, ATTR)                                                                \
-  namespace {                                                                                     \
-  ATTR void run_loop_##W(const std::array<CaseSetup*, W>& cs, const PluginSetup* plugin,          \
-                         const std::array<Mode<double>, 9>& flutter, bool noise, long total,      \
-                         const std::array<double*, W>& pes,                                       \
-                         std::array<long, W>& stopped) noexcept {                                 \
-    run_loop<Lanes<double, W>>(cs, plugin, flutter, noise, total, pes, stopped);                  \
-  }                                                                                               \
-  }                                                                                               \
-  void run_loop_lanes(const std::array<CaseSetup*, W>& cs, const PluginSetup* plugin,             \
-                      const std::array<Mode<double>, 9>& flutter, bool noise, long total,         \
-                      const std::array<double*, W>& pes, std::array<long, W>& stopped) noexcept { \
-    run_loop_##W(cs, plugin, flutter, noise, total, pes, stopped);                                \
+#define SMLC_IEEJ_LOOP_AT(W, ATTR)                                                           \
+  namespace {                                                                                \
+  ATTR void run_loop_##W(const std::array<CaseSetup*, W>& cs, const PluginSetup* plugin,     \
+                         const std::array<Mode<double>, 9>& flutter, bool noise, long total, \
+                         const std::array<double*, W>& pes, std::array<long, W>& stopped) {  \
+    run_loop<Lanes<double, W>>(cs, plugin, flutter, noise, total, pes, stopped);             \
+  }                                                                                          \
+  }                                                                                          \
+  void run_loop_lanes(const std::array<CaseSetup*, W>& cs, const PluginSetup* plugin,        \
+                      const std::array<Mode<double>, 9>& flutter, bool noise, long total,    \
+                      const std::array<double*, W>& pes, std::array<long, W>& stopped) {     \
+    run_loop_##W(cs, plugin, flutter, noise, total, pes, stopped);                           \
   }
 
 #if !defined(SMLC_SANITIZE)
