@@ -109,8 +109,7 @@ int main() {
   // Every version the machine has (SMLC_BATCH_ISA selects run_batch's below).
   for (const char* isa : {"avx512f", "avx2", "x86-64"}) {
     if (!batch::batch_isa_supported(isa)) continue;
-    const std::string name = isa;
-    const int w = name == "avx512f" ? 8 : name == "avx2" ? 4 : 2;
+    const int w = batch::batch_lanes(isa);
     const double t = w == 8 ? loop_alone<8>(f) : w == 4 ? loop_alone<4>(f) : loop_alone<2>(f);
     std::printf("loop alone (%s): %.1f ns per %d-lane step, %.2f ns per simulation-sample\n", isa,
                 t * 1e9, w, t * 1e9 / w);

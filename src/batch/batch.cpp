@@ -556,9 +556,15 @@ const char* batch_isa() noexcept {
   }
 }
 
-int batch_lanes() noexcept {
-  const std::optional<detail::Isa> isa = isa_of(batch_isa());
-  return detail::width_of(isa ? *isa : detail::Isa::kBaseline);
+int batch_lanes(std::string_view isa) noexcept {
+  const std::optional<detail::Isa> v = isa_of(isa.empty() ? std::string_view(batch_isa()) : isa);
+  return v ? detail::width_of(*v) : 0;
+}
+
+std::string batch_isa_problem(std::string_view isa) {
+  std::string problem;
+  (void)resolve_isa(std::string(isa), &problem);
+  return problem;
 }
 
 bool batch_isa_supported(std::string_view isa) noexcept {

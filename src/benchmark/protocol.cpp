@@ -4,7 +4,6 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -133,14 +132,8 @@ void validate(const BenchmarkOptions& o) {
   if (o.jobs < 0 || o.jobs > 256) {
     p.push_back("--jobs " + std::to_string(o.jobs) + ": must be 0 (all cores) .. 256");
   }
-  // The lanes' loop version: the option, else the environment's (as the batched engine's).
-  const char* env = std::getenv("SMLC_BATCH_ISA");
-  const std::string isa = !o.isa.empty() ? o.isa : env != nullptr ? env : "";
-  if (!isa.empty() && !batch::batch_isa_supported(isa)) {
-    p.push_back(std::string(o.isa.empty() ? "SMLC_BATCH_ISA (environment)" : "isa") + " = '" + isa +
-                "': not a version of the loop this machine runs (one of avx512f, avx2, " +
-                "x86-64, up to its own: " + batch::batch_isa() + ")");
-  }
+  // The lanes' loop version: the option, else the environment's (the batched engine's rule).
+  if (const std::string isa = batch::batch_isa_problem(o.isa); !isa.empty()) p.push_back(isa);
   if (!p.empty()) {
     std::string msg;
     for (const auto& s : p) msg += (msg.empty() ? "" : "\n  ") + s;

@@ -231,13 +231,11 @@ void simulate_group(std::span<const IeejModel> models, const std::vector<double>
 }  // namespace
 
 int simulate_lanes(std::string_view isa) {
-  if (isa.empty()) return batch::batch_lanes();
-  if (!batch::batch_isa_supported(isa)) {
-    throw std::invalid_argument(
-        "isa = '" + std::string(isa) + "': not a version of the loop this " +
-        "machine (or build) runs (avx512f, avx2, x86-64; here at most " + batch::batch_isa() + ")");
+  if (!isa.empty()) {
+    const std::string problem = batch::batch_isa_problem(isa);
+    if (!problem.empty()) throw std::invalid_argument(problem);
   }
-  return isa == "avx512f" ? 8 : isa == "avx2" ? 4 : 2;
+  return batch::batch_lanes(isa);
 }
 
 std::vector<CaseMetrics> simulate_cases(std::span<const IeejModel> models,

@@ -217,7 +217,7 @@ TEST(IeejRroTable, BadTablesExitTwoAndWriteNothing) {
       oracle::run("SMLC_BATCH_ISA=avx9 " + std::string(SMLC_CLI) +
                   " benchmark ieej --cases 1 --revolutions 5 --out " + isa_out.string());
   EXPECT_EQ(rc, 2) << isa_log;
-  EXPECT_NE(isa_log.find("SMLC_BATCH_ISA (environment) = 'avx9': not a version of the loop"),
+  EXPECT_NE(isa_log.find("SMLC_BATCH_ISA (environment) = 'avx9': one of avx512f, avx2, x86-64"),
             std::string::npos)
       << isa_log;
   EXPECT_FALSE(fs::exists(isa_out));

@@ -268,6 +268,14 @@ TEST(Batch, IsaIsOneOfTheVersions) {
   EXPECT_TRUE(smlc::batch::batch_isa_supported(isa));
   EXPECT_TRUE(smlc::batch::batch_isa_supported("x86-64"));
   EXPECT_FALSE(smlc::batch::batch_isa_supported("sse9"));
+  // Each version's lane count (one register per value), and the rule asking for one follows.
+  EXPECT_EQ(smlc::batch::batch_lanes("avx512f"), 8);
+  EXPECT_EQ(smlc::batch::batch_lanes("avx2"), 4);
+  EXPECT_EQ(smlc::batch::batch_lanes("x86-64"), 2);
+  EXPECT_EQ(smlc::batch::batch_lanes("sse9"), 0);
+  EXPECT_EQ(smlc::batch::batch_lanes(), smlc::batch::batch_lanes(isa));
+  EXPECT_EQ(smlc::batch::batch_isa_problem("x86-64"), "");
+  EXPECT_EQ(smlc::batch::batch_isa_problem("sse9"), "isa = 'sse9': one of avx512f, avx2, x86-64");
 }
 
 // A plant without a modal form (a 3 x 3 Jordan block: the triple pole at z = 0.9 cannot be

@@ -135,8 +135,14 @@ struct BatchResult {
 /// else the best the machine has (the sanitizer build: "x86-64", the only one compiled).
 [[nodiscard]] const char* batch_isa() noexcept;
 
-/// The lane count of batch_isa()'s version: 8 (avx512f), 4 (avx2) or 2 (x86-64).
-[[nodiscard]] int batch_lanes() noexcept;
+/// The lane count of a version of the batched loop: 8 (avx512f), 4 (avx2) or 2 (x86-64); ""
+/// for batch_isa()'s; 0 for a name that is none.
+[[nodiscard]] int batch_lanes(std::string_view isa = "") noexcept;
+
+/// What is wrong with asking for that version of the batched loop here ("" asks for
+/// SMLC_BATCH_ISA's, when set): an unknown name, or one the machine (or build) cannot run,
+/// with the key and the rule as find_batch_problems() gives it; "" when nothing is.
+[[nodiscard]] std::string batch_isa_problem(std::string_view isa);
 
 /// Whether this machine can run that version of the batched loop ("avx512f", "avx2", "x86-64");
 /// false for any other name.
