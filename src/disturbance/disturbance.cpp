@@ -1,8 +1,11 @@
 #include "smlc/disturbance/disturbance.hpp"
 
+#include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <numbers>
+#include <span>
 #include <stdexcept>
 
 #include "smlc/kernel/phase_clock.hpp"
@@ -264,20 +267,31 @@ void SignalGenerator::fill(std::span<double> out) noexcept {
     }
     t.pos = pos;
   }
+  // The deviates of a stream drawn a chunk at a time (PortableNormal::fill: the same values in
+  // the same order as one call per sample, their transforms on lanes).
+  static constexpr std::size_t kChunk = 256;
+  std::array<double, kChunk> dev;
+  const auto chunks = [&out, &dev](PortableNormal& normal, auto&& use) {
+    for (std::size_t at = 0; at < out.size(); at += kChunk) {
+      const std::size_t len = std::min(kChunk, out.size() - at);
+      normal.fill(std::span<double>(dev.data(), len));
+      for (std::size_t j = 0; j < len; ++j) use(out[at + j], dev[j]);
+    }
+  };
   for (auto& z : resonators_) {
-    for (double& v : out) {
+    chunks(z.normal, [&z](double& v, double n) {
       const double y = z.c[0] * z.x[0] + z.c[1] * z.x[1];
-      const double n = z.normal();
       const double x0 = z.phi[0][0] * z.x[0] + z.phi[0][1] * z.x[1] + z.g[0] * n;
       const double x1 = z.phi[1][0] * z.x[0] + z.phi[1][1] * z.x[1] + z.g[1] * n;
       z.x[0] = x0;
       z.x[1] = x1;
       v = v + y;
-    }
+    });
   }
   for (auto& z : noise_) {
     if (z.std_dev == 0.0) continue;
-    for (double& v : out) v = v + z.std_dev * z.normal();
+    const double sd = z.std_dev;
+    chunks(z.normal, [sd](double& v, double n) { v = v + sd * n; });
   }
   k_ += static_cast<std::int64_t>(out.size());
 }

@@ -82,6 +82,27 @@ TEST(Random, NormalOnLanesDrawsEachGeneratorsOwnSequence) {
   expect_lanes_draw_as_scalars<2>();
 }
 
+// PortableNormal::fill gives what one call per deviate gives, bit for bit, whatever the chunk
+// sizes (odd ones leave a deviate cached for the next call or fill) and mixed with calls.
+TEST(Random, FillDrawsWhatOneCallPerDeviateDraws) {
+  PortableNormal filled(derive_seed(11, 3)), called(derive_seed(11, 3));
+  std::vector<double> chunk;
+  int compared = 0;
+  for (const std::size_t n : {1, 2, 3, 7, 8, 15, 16, 17, 255, 256, 1000, 0, 5}) {
+    chunk.assign(n, 0.0);
+    filled.fill(chunk);
+    for (std::size_t i = 0; i < n; ++i, ++compared) {
+      const double want = called();
+      ASSERT_EQ(std::memcmp(&want, &chunk[i], sizeof want), 0) << "chunk of " << n << ", " << i;
+    }
+    if (n % 3 == 1) {  // a call between fills takes the cached deviate when there is one
+      const double a = filled(), b = called();
+      ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "the call after a chunk of " << n;
+    }
+  }
+  EXPECT_EQ(compared, 1585);  // the sum of the chunk sizes
+}
+
 TEST(Random, NormalHasUnitVarianceAndZeroMean) {
   PortableNormal g(derive_seed(42, 1));
   const int n = 200000;

@@ -7,11 +7,13 @@
 /// last bit differs between C libraries), so the same seed gives the same bits on every
 /// conforming platform built with -ffp-contract=off.
 /// Real-time: the generators are noexcept and allocation-free.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <random>
+#include <span>
 
 #include "smlc/kernel/lanes.hpp"
 #include "smlc/kernel/simd_lanes.hpp"
@@ -91,6 +93,48 @@ class PortableNormal {
     cached_ = v * factor;
     has_cached_ = true;
     return u * factor;
+  }
+
+  /// The next out.size() deviates, in order: what out.size() calls of operator() return, with
+  /// the same bits and the same engine state after (a deviate left over stays cached). The
+  /// transforms of kBlock consecutive pairs run together on SIMD lanes, so their logarithms'
+  /// Horner chains overlap instead of following one another. Real-time: yes.
+  void fill(std::span<double> out) noexcept {
+    constexpr int kBlock = 8;
+    using S = lanes::Lanes<double, kBlock>;
+    std::size_t i = 0;
+    const std::size_t n = out.size();
+    if (n > 0 && has_cached_) {
+      has_cached_ = false;
+      out[i++] = cached_;
+    }
+    while (i < n) {
+      const std::size_t pairs = std::min<std::size_t>(kBlock, (n - i + 1) / 2);
+      S u(0.0), v(0.0), s(0.5), m(0.5), e(0.0);  // unused lanes: ln(0.5) / 0.5, finite
+      for (std::size_t p = 0; p < pairs; ++p) {
+        const int lane = static_cast<int>(p);
+        double up, vp, sp;
+        draw_pair(up, vp, sp);
+        int ep = 0;
+        u.set(lane, up);
+        v.set(lane, vp);
+        s.set(lane, sp);
+        m.set(lane, std::frexp(sp, &ep));
+        e.set(lane, static_cast<double>(ep));
+      }
+      const S q = S(-2.0) * log_of_frexp(m, e) / s;  // operator()'s -2 ln(s) / s per lane
+      for (std::size_t p = 0; p < pairs; ++p) {
+        const int lane = static_cast<int>(p);
+        const double factor = std::sqrt(q[lane]);
+        out[i++] = u[lane] * factor;
+        if (i < n) {
+          out[i++] = v[lane] * factor;
+        } else {
+          cached_ = v[lane] * factor;
+          has_cached_ = true;
+        }
+      }
+    }
   }
 
   /// Uniform double in [0, 1) from the same engine.
