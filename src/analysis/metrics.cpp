@@ -8,6 +8,7 @@
 #include <numbers>
 #include <stdexcept>
 #include <unsupported/Eigen/FFT>
+#include <vector>
 
 #include "smlc/kernel/phase_clock.hpp"
 
@@ -141,6 +142,37 @@ double peak_abs(std::span<const double> x, SampleRange r) {
 
 namespace {
 
+// cos and sin of 2 pi r / p for r in [0, p): the values the exact-window projection below
+// would compute per sample (the same expression, so the same bits), computed once per thread
+// and repeat window and shared by every harmonic, controller and run that has that window.
+// Windows longer than kMaxTabulated samples compute per sample instead (the table's memory).
+struct PhaseTable {
+  static constexpr std::uint64_t kMaxTabulated = std::uint64_t{1} << 18;  // 4 MiB of table
+  std::uint64_t p = 0;
+  std::vector<double> cos_sin;  // cos, sin of residue r at 2r, 2r + 1
+};
+
+double phase_angle(std::uint64_t residue, double inv_p) {
+  return 2.0 * std::numbers::pi * static_cast<double>(residue) * inv_p;
+}
+
+const PhaseTable* phase_table(std::uint64_t p) {
+  if (p > PhaseTable::kMaxTabulated) return nullptr;
+  thread_local PhaseTable t;
+  if (t.p != p) {
+    t.p = 0;
+    t.cos_sin.resize(2 * p);
+    const double inv_p = 1.0 / static_cast<double>(p);
+    for (std::uint64_t r = 0; r < p; ++r) {
+      const double angle = phase_angle(r, inv_p);
+      t.cos_sin[2 * r] = std::cos(angle);
+      t.cos_sin[2 * r + 1] = std::sin(angle);
+    }
+    t.p = p;
+  }
+  return &t;
+}
+
 // The projection of harmonic_amplitude() on the samples x[k], k in [r.begin, r.end), held at
 // data[k - r.begin]: the phase of sample k is that of its index k (so a window held apart from
 // its record keeps the arithmetic of the record it came from).
@@ -165,12 +197,22 @@ double harmonic_amplitude_at(const double* data, SampleRange r, const RecordGeom
                                        static_cast<std::uint64_t>(g.window_periods) % p, p);
     std::uint64_t residue = mul_mod(static_cast<std::uint64_t>(r.begin) % p, step, p);
     const double inv_p = 1.0 / static_cast<double>(g.window_samples);
-    for (std::int64_t k = r.begin; k < r.end; ++k) {
-      const double angle = kTwoPi * static_cast<double>(residue) * inv_p;
-      re += x(k) * std::cos(angle);
-      im += x(k) * std::sin(angle);
-      residue += step;
-      if (residue >= p) residue -= p;
+    if (const PhaseTable* t = phase_table(p)) {
+      const double* cs = t->cos_sin.data();
+      for (std::int64_t k = r.begin; k < r.end; ++k) {
+        re += x(k) * cs[2 * residue];
+        im += x(k) * cs[2 * residue + 1];
+        residue += step;
+        if (residue >= p) residue -= p;
+      }
+    } else {
+      for (std::int64_t k = r.begin; k < r.end; ++k) {
+        const double angle = phase_angle(residue, inv_p);
+        re += x(k) * std::cos(angle);
+        im += x(k) * std::sin(angle);
+        residue += step;
+        if (residue >= p) residue -= p;
+      }
     }
   } else {
     const double w = kTwoPi * frequency_hz / g.sample_rate_hz;
@@ -454,43 +496,75 @@ void MetricsAccumulator::add(std::span<const double> e_um, std::span<const doubl
     throw std::invalid_argument("metrics: e has " + std::to_string(e_um.size()) +
                                 " samples but u has " + std::to_string(u_a.size()));
   }
+  // Each statistic runs over its own stretch of the block, sample by sample in order: the same
+  // operations on the same values as one pass over every statistic per sample, so the same
+  // bits, without a period boundary's integer division or a window test per sample.
   const std::int64_t first = n_;
-  for (std::size_t i = 0; i < e_um.size(); ++i, ++n_) {
-    const double e = e_um[i];
-    if (n_ == period_start(g_, period_)) {
+  const auto len = static_cast<std::int64_t>(e_um.size());
+  const std::int64_t last = first + len;
+  const double* e = e_um.data();
+  const double* u = u_a.data();
+  // Per period: RMS and peak-to-peak, a period at a time.
+  for (std::int64_t k = first; k < last;) {
+    if (k == period_start(g_, period_)) {
       period_sum_sq_ = 0;
-      period_min_ = e;
-      period_max_ = e;
+      period_min_ = e[k - first];
+      period_max_ = e[k - first];
     }
-    period_sum_sq_ += e * e;
-    period_min_ = std::min(period_min_, e);
-    period_max_ = std::max(period_max_, e);
-    if (n_ + 1 == period_end_) {
-      const double len = static_cast<double>(period_end_ - period_start(g_, period_));
-      period_rms_.push_back(std::sqrt(period_sum_sq_ / len));
+    // To the period's end, or the block's (a period that never ends runs to the block's).
+    const std::int64_t to = period_end_ > k ? std::min(last, period_end_) : last;
+    double sum_sq = period_sum_sq_, lo = period_min_, hi = period_max_;
+    for (std::int64_t j = k; j < to; ++j) {
+      const double x = e[j - first];
+      sum_sq += x * x;
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+    period_sum_sq_ = sum_sq;
+    period_min_ = lo;
+    period_max_ = hi;
+    k = to;
+    if (k == period_end_) {
+      const double plen = static_cast<double>(period_end_ - period_start(g_, period_));
+      period_rms_.push_back(std::sqrt(period_sum_sq_ / plen));
       period_p2p_.push_back(period_max_ - period_min_);
       ++period_;
       period_end_ = period_start(g_, period_ + 1);
     }
-    u_peak_ = std::max(u_peak_, std::abs(u_a[i]));
-    if (n_ >= steady_.begin && n_ < steady_.end) {
-      e_steady_.push_back(e);
-      u_steady_.push_back(u_a[i]);
-    }
-    if (n_ >= avg_.begin && n_ < avg_.end) {
-      // Synchronous averaging: the per-phase sum (the RPE, summed window by window as the
-      // two-pass repeatable_split() does) and Welford's running mean and M2 per phase (the
-      // NRPE's variance without a second pass over the samples).
-      const std::int64_t off = n_ - avg_.begin;
-      const auto p = static_cast<std::size_t>(off % g_.window_samples);
-      const double count = static_cast<double>(off / g_.window_samples + 1);
-      rpe_sum_[p] += e;
-      const double delta = e - phase_mean_[p];
+  }
+  double peak = u_peak_;
+  for (std::int64_t j = 0; j < len; ++j) peak = std::max(peak, std::abs(u[j]));
+  u_peak_ = peak;
+  // The steady window's samples, held.
+  if (const std::int64_t from = std::max(first, steady_.begin), to = std::min(last, steady_.end);
+      from < to) {
+    e_steady_.insert(e_steady_.end(), e + (from - first), e + (to - first));
+    u_steady_.insert(u_steady_.end(), u + (from - first), u + (to - first));
+  }
+  // Synchronous averaging: the per-phase sum (the RPE, summed window by window as the two-pass
+  // repeatable_split() does) and Welford's running mean and M2 per phase (the NRPE's variance
+  // without a second pass over the samples).
+  if (const std::int64_t from = std::max(first, avg_.begin), to = std::min(last, avg_.end);
+      from < to) {
+    const std::int64_t w = g_.window_samples;
+    const std::int64_t off = from - avg_.begin;
+    auto p = static_cast<std::size_t>(off % w);
+    std::int64_t windows_before = off / w;  // whole windows before this sample
+    double count = static_cast<double>(windows_before + 1);
+    for (std::int64_t j = from; j < to; ++j) {
+      const double x = e[j - first];
+      rpe_sum_[p] += x;
+      const double delta = x - phase_mean_[p];
       phase_mean_[p] += delta / count;
-      phase_m2_[p] += delta * (e - phase_mean_[p]);
-      if (p + 1 == rpe_sum_.size()) ++avg_windows_;
+      phase_m2_[p] += delta * (x - phase_mean_[p]);
+      if (++p == rpe_sum_.size()) {
+        ++avg_windows_;
+        p = 0;
+        count = static_cast<double>(++windows_before + 1);
+      }
     }
   }
+  n_ = last;
   if (welch_) {
     // The part of this block inside the spectrum's range, in order.
     const std::int64_t from = std::max(first, psd_range_.begin);

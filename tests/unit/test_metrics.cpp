@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <sstream>
@@ -248,6 +249,93 @@ TEST(Metrics, StreamedBlocksGiveTheSameMetricsAsOneBlock) {
   const auto m = cut.finish();
   EXPECT_EQ(m.period_rms_um.size(), 7u);
   EXPECT_FALSE(m.steady_rms_um.has_value());
+}
+
+// The streamed per-period and window metrics against their definitions written out here, one
+// sample at a time in record order (the accumulator runs each statistic over its own stretch of
+// a block; the operations and their order are the same, so the bits are): blocks of uneven
+// sizes that split periods and windows anywhere, and the harmonics' phase table against
+// std::cos and std::sin of each sample's phase.
+TEST(Metrics, StreamedStatisticsAreTheirDefinitionsBitForBit) {
+  const double fs = 100e3;
+  const auto g = sa::record_geometry(fs, 1.0 / 60.0);  // P = 5000, Q = 3
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> noise(0, 0.2);
+  const std::int64_t n = 31234;
+  std::vector<double> e(n), u(n);
+  for (std::int64_t k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) / fs;
+    e[k] = std::sin(2 * kPi * 60 * t) + 0.2 * std::cos(2 * kPi * 240 * t) + noise(rng);
+    u[k] = noise(rng) - 0.5 * std::sin(2 * kPi * 120 * t);
+  }
+  const std::vector<double> h{60, 120, 240};
+  sa::MetricsAccumulator acc(g, n, h);
+  const std::size_t sizes[] = {1, 7, 1666, 1, 5000, 333, 4999, 2};
+  std::int64_t k = 0;
+  for (std::size_t b = 0; k < n; ++b) {
+    const std::size_t len = std::min<std::size_t>(sizes[b % std::size(sizes)], n - k);
+    acc.add(std::span(e).subspan(k, len), std::span(u).subspan(k, len));
+    k += static_cast<std::int64_t>(len);
+  }
+  const auto m = acc.finish();
+
+  // Per period j: samples [period_start(j), period_start(j + 1)).
+  std::vector<double> rms, p2p;
+  for (std::int64_t j = 0; sa::period_start(g, j + 1) <= n; ++j) {
+    const std::int64_t a = sa::period_start(g, j), z = sa::period_start(g, j + 1);
+    double sq = 0, lo = e[a], hi = e[a];
+    for (std::int64_t i = a; i < z; ++i) {
+      sq += e[i] * e[i];
+      lo = std::min(lo, e[i]);
+      hi = std::max(hi, e[i]);
+    }
+    rms.push_back(std::sqrt(sq / static_cast<double>(z - a)));
+    p2p.push_back(hi - lo);
+  }
+  EXPECT_EQ(m.period_rms_um, rms);
+  EXPECT_EQ(m.period_peak_to_peak_um, p2p);
+  double peak = 0;
+  for (const double x : u) peak = std::max(peak, std::abs(x));
+  EXPECT_EQ(m.u_peak_a, peak);
+
+  // The RPE: per-phase sums over the averaging window's whole windows, / the window count.
+  const sa::SampleRange avg = sa::averaging_window(g, n);
+  ASSERT_GT(avg.size(), 0);
+  std::vector<double> sum(static_cast<std::size_t>(g.window_samples), 0.0);
+  for (std::int64_t i = avg.begin; i < avg.end; ++i) {
+    sum[static_cast<std::size_t>((i - avg.begin) % g.window_samples)] += e[i];
+  }
+  const double windows = static_cast<double>(avg.size() / g.window_samples);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const double s : sum) {
+    lo = std::min(lo, s / windows);
+    hi = std::max(hi, s / windows);
+  }
+  EXPECT_EQ(m.rpe_peak_to_peak_um, hi - lo);
+
+  // The harmonics: the projection on cos and sin of 2 pi ((h k Q) mod P) / P over the steady
+  // window's samples, each computed here by libm per sample. harmonic_amplitude() counts k
+  // from the record's start; the accumulator from the first sample it held (the earlier of
+  // the two windows, metrics.cpp), another phase origin and so other rounding.
+  const sa::SampleRange st = sa::steady_window(g, n);
+  const std::int64_t held_from = std::min(st.begin, avg.begin);
+  const auto p = static_cast<std::uint64_t>(g.window_samples);
+  const auto projection = [&](double f, std::int64_t origin) {
+    const auto order = static_cast<std::uint64_t>(std::llround(f * g.period_s));
+    double re = 0, im = 0;
+    for (std::int64_t i = st.begin; i < st.end; ++i) {
+      const std::uint64_t r = order * static_cast<std::uint64_t>(g.window_periods) *
+                              static_cast<std::uint64_t>(i - origin) % p;
+      const double angle = 2.0 * kPi * static_cast<double>(r) * (1.0 / static_cast<double>(p));
+      re += e[i] * std::cos(angle);
+      im += e[i] * std::sin(angle);
+    }
+    return 2.0 / static_cast<double>(st.size()) * std::hypot(re, im);
+  };
+  for (const double f : h) {
+    EXPECT_EQ(m.harmonics_um.at(f), projection(f, held_from)) << f << " Hz";
+    EXPECT_EQ(sa::harmonic_amplitude(e, st, g, f), projection(f, 0)) << f << " Hz";
+  }
 }
 
 // Issue 17: the metrics stream in memory bounded by their windows, not by the record: a record
