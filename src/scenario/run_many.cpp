@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <utility>
 
@@ -173,15 +174,30 @@ ManyOutput run_scenarios(const std::vector<Scenario>& scenarios, const ManyOptio
     if (stopped()) return out;
     const sim::SimulationSpec& shared = specs[cls.front()];
     std::vector<std::vector<ControllerOutcome>> result(n);
-    std::vector<std::vector<analysis::MetricsAccumulator>> acc(n);
+    // Each lane's metrics, made at its first block and finished at its last, so that a lane
+    // group's buffers are freed for the next group's rather than all of them held at once (the
+    // first touch of fresh pages cost more than the metrics). Finished lanes hold nullopt.
+    std::vector<std::vector<std::optional<analysis::MetricsAccumulator>>> acc(n);
+    std::vector<std::vector<char>> finished(n);
+    std::vector<analysis::RecordGeometry> geometry(n);
+    std::vector<std::vector<double>> harmonics(n);
     for (std::size_t i : cls) {
       const Scenario& s = scenarios[i];
       result[i] = blank_outcomes(s);
-      const analysis::RecordGeometry g = analysis::record_geometry(s.sample_rate_hz, s.period_s());
-      for (std::size_t c = 0; c < s.controllers.size(); ++c) {
-        acc[i].emplace_back(g, specs[i].ticks, s.harmonic_frequencies_hz(), -1);
-      }
+      geometry[i] = analysis::record_geometry(s.sample_rate_hz, s.period_s());
+      harmonics[i] = s.harmonic_frequencies_hz();
+      acc[i].resize(s.controllers.size());
+      finished[i].assign(s.controllers.size(), 0);
     }
+    const auto accumulator = [&](std::size_t i, std::size_t c) -> analysis::MetricsAccumulator& {
+      if (!acc[i][c]) acc[i][c].emplace(geometry[i], specs[i].ticks, harmonics[i], -1);
+      return *acc[i][c];
+    };
+    const auto finish = [&](std::size_t i, std::size_t c) {
+      result[i][c].metrics = accumulator(i, c).finish();
+      acc[i][c].reset();
+      finished[i][c] = 1;
+    };
     std::vector<std::optional<sim::SteadyPeak>> peak(n);
     std::vector<std::optional<double>> bound(n);
     // One batch of the given lanes; each lane streams into its accumulators.
@@ -211,8 +227,10 @@ ManyOutput run_scenarios(const std::vector<Scenario>& scenarios, const ManyOptio
       }
       b.on_block = [&](const batch::LaneBlock& v) {
         const Lane& l = lanes[v.run];
-        acc[l.point][l.controller].add(v.e_um, v.u_a);
+        analysis::MetricsAccumulator& a = accumulator(l.point, l.controller);
+        a.add(v.e_um, v.u_a);
         if (baselines) peak[l.point]->add(v.first_tick, v.e_um);
+        if (a.samples() == specs[l.point].ticks) finish(l.point, l.controller);
       };
       const batch::BatchResult r = batch::run_batch(b);
       out.lane_groups += r.groups;
@@ -251,7 +269,7 @@ ManyOutput run_scenarios(const std::vector<Scenario>& scenarios, const ManyOptio
     run(second, false);
     for (std::size_t i : cls) {
       for (std::size_t c = 0; c < result[i].size(); ++c) {
-        result[i][c].metrics = acc[i][c].finish();
+        if (!finished[i][c]) finish(i, c);  // a run that stopped early (or never started)
       }
       finish_outcomes(result[i]);
       with_analysis(i, result[i]);
