@@ -61,9 +61,12 @@ bool seed_free(const SignalSpec& spec) { return spec.noises.empty() && spec.shap
 // Per-lane generators of one signal. A signal without noise is the same for every seed: it is
 // generated once for the group, by a copy of the batch's generator `shared` (its tables built
 // once per batch, not once per group); a signal without any component is 0, written once.
+// Lanes whose runs have the same seed draw the same noise: one generator serves them all (the
+// lanes of a gain sweep draw their noise once per group, not once per lane).
 template <int W>
 struct LaneSignal {
   std::vector<SignalGenerator> gen;
+  std::array<int, W> source{};  // the generator of each lane: lanes of one seed share one
   std::vector<double> buf;
   bool zero = false;
   bool written = false;
@@ -76,9 +79,18 @@ struct LaneSignal {
       if (!zero) gen.push_back(*shared);
       return;
     }
-    const int count = seed_free(spec) ? 1 : W;
-    for (int l = 0; l < count; ++l) {
-      gen.emplace_back(spec, fs, seeds[static_cast<std::size_t>(l)], name);
+    const bool one = seed_free(spec);
+    std::array<std::uint64_t, W> seed_of{};
+    for (int l = 0; l < (one ? 1 : W); ++l) {
+      const std::uint64_t seed = seeds[static_cast<std::size_t>(l)];
+      const auto same = std::find(seed_of.begin(), seed_of.begin() + gen.size(), seed);
+      if (same != seed_of.begin() + gen.size()) {
+        source[static_cast<std::size_t>(l)] = static_cast<int>(same - seed_of.begin());
+        continue;
+      }
+      source[static_cast<std::size_t>(l)] = static_cast<int>(gen.size());
+      seed_of[gen.size()] = seed;
+      gen.emplace_back(spec, fs, seed, name);
     }
   }
   void fill(std::int64_t n, L<W>* out) {
@@ -94,9 +106,12 @@ struct LaneSignal {
       for (std::size_t i = 0; i < sz; ++i) out[i] = L<W>(buf[i]);
       return;
     }
-    for (int l = 0; l < W; ++l) {
-      gen[static_cast<std::size_t>(l)].fill(std::span<double>(buf.data(), sz));
-      for (std::size_t i = 0; i < sz; ++i) out[i].set(l, buf[i]);
+    for (std::size_t g = 0; g < gen.size(); ++g) {
+      gen[g].fill(std::span<double>(buf.data(), sz));
+      for (int l = 0; l < W; ++l) {
+        if (source[static_cast<std::size_t>(l)] != static_cast<int>(g)) continue;
+        for (std::size_t i = 0; i < sz; ++i) out[i].set(l, buf[i]);
+      }
     }
   }
 };

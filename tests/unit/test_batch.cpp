@@ -103,7 +103,8 @@ int expect_same_as_simulate(const BatchSpec& b) {
 }
 
 // Monte Carlo over seeds with plant and gain variations: 11 runs = one full lane group and a
-// partial one (spare lanes padded); measurement and input noise drawn per run.
+// partial one (spare lanes padded); measurement and input noise drawn per run. Runs 2j and
+// 2j + 1 share a seed, so at every lane count some lanes of a group draw from one generator.
 TEST(Batch, SmlcRunsMatchSimulateBitForBit) {
   BatchSpec b = base_spec(6000);  // 3.6 periods of 60 Hz: learning is visibly at work
   b.measurement.noises.push_back({0.01, smlc::sim::kMeasurementNoiseStream});
@@ -113,7 +114,7 @@ TEST(Batch, SmlcRunsMatchSimulateBitForBit) {
     r.plant = vcm(1.0 + 0.02 * (i % 5 - 2), 1.0 + 0.03 * (i % 3 - 1));
     r.controller = smlc_controller(1.0 + 0.05 * (i % 4), i == 4 ? 0.0 : 0.08 * (1 + 0.1 * i),
                                    i == 6 ? 2.0 : 0.0);  // one without learning, one leaky
-    r.seed = 1000 + static_cast<std::uint64_t>(i);
+    r.seed = 1000 + static_cast<std::uint64_t>(i / 2);
     b.runs.push_back(r);
   }
   const int ok = expect_same_as_simulate(b);
