@@ -63,16 +63,24 @@ bool seed_free(const SignalSpec& spec) { return spec.noises.empty() && spec.shap
 // once per batch, not once per group); a signal without any component is 0, written once.
 // Lanes whose runs have the same seed draw the same noise: one generator serves them all (the
 // lanes of a gain sweep draw their noise once per group, not once per lane).
+// A lane may instead read its run's noise from a tape (BatchSpec::tapes: `replay`), and a lane
+// that draws may record what it draws into its run's tape (`record`).
 template <int W>
 struct LaneSignal {
   std::vector<SignalGenerator> gen;
-  std::array<int, W> source{};  // the generator of each lane: lanes of one seed share one
+  std::array<int, W> source{};  // the generator of each lane (-1: its tape)
+  std::array<const double*, W> replay{};
+  std::array<std::vector<double>*, W> record{};
+  bool taped = false;  // some lane reads a tape
+  std::int64_t pos = 0;
   std::vector<double> buf;
   bool zero = false;
   bool written = false;
 
   LaneSignal(const SignalSpec& spec, double fs, const std::array<std::uint64_t, W>& seeds,
-             const char* name, const SignalGenerator* shared)
+             const char* name, const SignalGenerator* shared,
+             const std::array<const double*, W>& replay_from = {},
+             const std::array<std::vector<double>*, W>& record_into = {})
       : buf(static_cast<std::size_t>(kBlock)) {
     if (shared != nullptr) {
       zero = shared->empty();
@@ -82,6 +90,13 @@ struct LaneSignal {
     const bool one = seed_free(spec);
     std::array<std::uint64_t, W> seed_of{};
     for (int l = 0; l < (one ? 1 : W); ++l) {
+      if (!one && replay_from[static_cast<std::size_t>(l)] != nullptr) {
+        source[static_cast<std::size_t>(l)] = -1;
+        replay[static_cast<std::size_t>(l)] = replay_from[static_cast<std::size_t>(l)];
+        taped = true;
+        continue;
+      }
+      if (!one) record[static_cast<std::size_t>(l)] = record_into[static_cast<std::size_t>(l)];
       const std::uint64_t seed = seeds[static_cast<std::size_t>(l)];
       const auto same = std::find(seed_of.begin(), seed_of.begin() + gen.size(), seed);
       if (same != seed_of.begin() + gen.size()) {
@@ -101,9 +116,13 @@ struct LaneSignal {
       written = true;
       return;
     }
-    if (gen.size() == 1) {
+    if (gen.size() == 1 && !taped) {
       gen[0].fill(std::span<double>(buf.data(), sz));
       for (std::size_t i = 0; i < sz; ++i) out[i] = L<W>(buf[i]);
+      for (std::vector<double>* r : record) {
+        if (r != nullptr) r->insert(r->end(), buf.data(), buf.data() + sz);
+      }
+      pos += n;
       return;
     }
     for (std::size_t g = 0; g < gen.size(); ++g) {
@@ -111,8 +130,17 @@ struct LaneSignal {
       for (int l = 0; l < W; ++l) {
         if (source[static_cast<std::size_t>(l)] != static_cast<int>(g)) continue;
         for (std::size_t i = 0; i < sz; ++i) out[i].set(l, buf[i]);
+        if (std::vector<double>* r = record[static_cast<std::size_t>(l)]) {
+          r->insert(r->end(), buf.data(), buf.data() + sz);
+        }
       }
     }
+    for (int l = 0; l < W; ++l) {
+      const double* t = replay[static_cast<std::size_t>(l)];
+      if (t == nullptr) continue;
+      for (std::size_t i = 0; i < sz; ++i) out[i].set(l, t[static_cast<std::size_t>(pos) + i]);
+    }
+    pos += n;
   }
 };
 
@@ -237,6 +265,10 @@ bool account_block(const BatchSpec& spec, const std::array<std::size_t, W>& idx,
 // each group): the generators of the signals that do not depend on the seed.
 struct Shared {
   std::array<std::optional<SignalGenerator>, 3> signal;  // input, measurement, reference
+  // Per signal and run (BatchSpec::tapes): the tape values a run reads, or the tape signal it
+  // records into (at most one per tape); null: it draws.
+  std::array<std::vector<const double*>, 3> replay;
+  std::array<std::vector<std::vector<double>*>, 3> record;
 };
 
 // A worker's block buffers, reused by every group it runs: a group's own, zeroed and touched
@@ -277,9 +309,24 @@ void run_group(const BatchSpec& spec, const std::vector<Form>& forms,
   std::array<std::uint64_t, W> seeds{};
   for (int l = 0; l < W; ++l) seeds[l] = spec.runs[idx[l]].seed;
   const auto sig = [&](std::size_t i) { return shared.signal[i] ? &*shared.signal[i] : nullptr; };
-  LaneSignal<W> gin(spec.input_disturbance, fs, seeds, "input_disturbance", sig(0));
-  LaneSignal<W> gmeas(spec.measurement, fs, seeds, "measurement", sig(1));
-  LaneSignal<W> gref(spec.reference, fs, seeds, "reference", sig(2));
+  // Each lane's tape, spare lanes none (they repeat a real run, which records alone).
+  std::array<std::array<const double*, W>, 3> replay{};
+  std::array<std::array<std::vector<double>*, W>, 3> record{};
+  for (std::size_t s = 0; s < 3; ++s) {
+    if (shared.replay[s].empty()) continue;
+    for (int l = 0; l < real; ++l) {
+      replay[s][static_cast<std::size_t>(l)] = shared.replay[s][idx[static_cast<std::size_t>(l)]];
+      record[s][static_cast<std::size_t>(l)] = shared.record[s][idx[static_cast<std::size_t>(l)]];
+    }
+    // A spare lane reads what its run reads (else it would draw again what the run reads).
+    for (int l = real; l < W; ++l) {
+      replay[s][static_cast<std::size_t>(l)] = replay[s][static_cast<std::size_t>(real - 1)];
+    }
+  }
+  LaneSignal<W> gin(spec.input_disturbance, fs, seeds, "input_disturbance", sig(0), replay[0],
+                    record[0]);
+  LaneSignal<W> gmeas(spec.measurement, fs, seeds, "measurement", sig(1), replay[1], record[1]);
+  LaneSignal<W> gref(spec.reference, fs, seeds, "reference", sig(2), replay[2], record[2]);
 
   const auto nb = static_cast<std::size_t>(kBlock);
   std::vector<L<W>>&bd = ws.d, &bm = ws.m, &br = ws.r, &be = ws.e, &bu = ws.u;
@@ -616,6 +663,10 @@ std::vector<std::string> find_batch_problems(const BatchSpec& spec) {
     out.push_back("threads = " + std::to_string(spec.threads) +
                   ": must be >= 0 (0 = one per hardware thread)");
   }
+  if (!spec.tapes.empty() && spec.tapes.size() != spec.runs.size()) {
+    out.push_back("tapes: " + std::to_string(spec.tapes.size()) + " for " +
+                  std::to_string(spec.runs.size()) + " runs: none or one per run");
+  }
   std::string isa_problem;
   (void)resolve_isa(spec.isa, &isa_problem);
   if (!isa_problem.empty()) out.push_back(isa_problem);
@@ -693,6 +744,29 @@ BatchResult run_batch(const BatchSpec& spec) {
     if (seed_free(*signals[i])) {
       shared.signal[i].emplace(*signals[i], spec.sample_rate_hz, spec.runs[0].seed,
                                signal_names[i]);
+    }
+  }
+  // The tapes' roles, decided before any run so that no tape is read while it is written: a
+  // complete tape of the run's seed is read; an empty one is recorded by the first run with it.
+  if (!spec.tapes.empty()) {
+    const auto ticks = static_cast<std::size_t>(spec.ticks);
+    for (std::size_t i = 0; i < signals.size(); ++i) {
+      if (seed_free(*signals[i])) continue;
+      shared.replay[i].assign(spec.runs.size(), nullptr);
+      shared.record[i].assign(spec.runs.size(), nullptr);
+      std::vector<const NoiseTape*> claimed;
+      for (std::size_t r = 0; r < spec.runs.size(); ++r) {
+        NoiseTape* t = spec.tapes[r];
+        if (t == nullptr || t->seed != spec.runs[r].seed) continue;
+        std::vector<double>& v = t->signal[i];
+        if (v.size() == ticks) {
+          shared.replay[i][r] = v.data();
+        } else if (v.empty() && std::find(claimed.begin(), claimed.end(), t) == claimed.end()) {
+          claimed.push_back(t);
+          v.reserve(ticks);
+          shared.record[i][r] = &v;
+        }
+      }
     }
   }
   const detail::Isa isa = resolve_isa(spec.isa, nullptr);

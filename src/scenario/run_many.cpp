@@ -6,6 +6,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <thread>
 #include <utility>
 
@@ -170,17 +171,38 @@ ManyOutput run_scenarios(const std::vector<Scenario>& scenarios, const ManyOptio
       it->push_back(i);
     }
   }
-  for (const std::vector<std::size_t>& cls : classes) {
+  // Each class runs in chunks of points, each chunk's two batches one after the other, so that
+  // a chunk's noise tapes and metrics buffers are freed for the next chunk's rather than all
+  // of the sweep's held at once (on this kind of machine the first touch of a fresh page costs
+  // about as much as drawing the noise it would hold). A chunk fills every thread's lane groups
+  // twice over; the results do not depend on how the points are chunked.
+  const std::size_t chunk_points =
+      std::max<std::size_t>(32, 2 * static_cast<std::size_t>(batch::batch_lanes()) *
+                                    static_cast<std::size_t>(std::max(1, options.threads)));
+  std::vector<std::vector<std::size_t>> chunks;
+  for (const std::vector<std::size_t>& c : classes) {
+    for (std::size_t at = 0; at < c.size(); at += chunk_points) {
+      chunks.emplace_back(
+          c.begin() + static_cast<std::ptrdiff_t>(at),
+          c.begin() + static_cast<std::ptrdiff_t>(std::min(c.size(), at + chunk_points)));
+    }
+  }
+  // The chunks' noise tapes, reused from chunk to chunk (cleared, their memory kept).
+  std::vector<batch::NoiseTape> tape_pool;
+  // Per point, each written by the chunk of the point only.
+  std::vector<std::vector<ControllerOutcome>> result(n);
+  // Each lane's metrics, made at its first block and finished at its last, so that a lane
+  // group's buffers are freed for the next group's rather than all of them held at once (the
+  // first touch of fresh pages cost more than the metrics). Finished lanes hold nullopt.
+  std::vector<std::vector<std::optional<analysis::MetricsAccumulator>>> acc(n);
+  std::vector<std::vector<char>> finished(n);
+  std::vector<analysis::RecordGeometry> geometry(n);
+  std::vector<std::vector<double>> harmonics(n);
+  std::vector<std::optional<sim::SteadyPeak>> peak(n);
+  std::vector<std::optional<double>> bound(n);
+  for (const std::vector<std::size_t>& cls : chunks) {
     if (stopped()) return out;
     const sim::SimulationSpec& shared = specs[cls.front()];
-    std::vector<std::vector<ControllerOutcome>> result(n);
-    // Each lane's metrics, made at its first block and finished at its last, so that a lane
-    // group's buffers are freed for the next group's rather than all of them held at once (the
-    // first touch of fresh pages cost more than the metrics). Finished lanes hold nullopt.
-    std::vector<std::vector<std::optional<analysis::MetricsAccumulator>>> acc(n);
-    std::vector<std::vector<char>> finished(n);
-    std::vector<analysis::RecordGeometry> geometry(n);
-    std::vector<std::vector<double>> harmonics(n);
     for (std::size_t i : cls) {
       const Scenario& s = scenarios[i];
       result[i] = blank_outcomes(s);
@@ -198,8 +220,7 @@ ManyOutput run_scenarios(const std::vector<Scenario>& scenarios, const ManyOptio
       acc[i][c].reset();
       finished[i][c] = 1;
     };
-    std::vector<std::optional<sim::SteadyPeak>> peak(n);
-    std::vector<std::optional<double>> bound(n);
+    std::map<std::uint64_t, batch::NoiseTape*> tape_of_seed;  // see below
     // One batch of the given lanes; each lane streams into its accumulators.
     const auto run = [&](const std::vector<Lane>& lanes, bool baselines) {
       if (lanes.empty()) return;
@@ -224,6 +245,10 @@ ManyOutput run_scenarios(const std::vector<Scenario>& scenarios, const ManyOptio
         r.seed = s.seed;
         if (!baselines && shared.divergence.bound_um <= 0) r.bound_um = bound[l.point].value_or(0);
         b.runs.push_back(std::move(r));
+        if (!tape_of_seed.empty()) {
+          const auto t = tape_of_seed.find(s.seed);
+          b.tapes.push_back(t == tape_of_seed.end() ? nullptr : t->second);
+        }
       }
       b.on_block = [&](const batch::LaneBlock& v) {
         const Lane& l = lanes[v.run];
@@ -261,6 +286,32 @@ ManyOutput run_scenarios(const std::vector<Scenario>& scenarios, const ManyOptio
               sim::SteadyPeak(shared.sample_rate_hz, sim::metrics_period(shared), shared.ticks);
         } else {
           second.push_back({i, c});
+        }
+      }
+    }
+    // A point's baseline and its other controllers draw the same noise from the same seed, in
+    // the two batches: the first records each seed's noisy signals (batch::NoiseTape), the
+    // second reads them instead of drawing again. Only while the tapes are small next to the
+    // memory a user expects of a sweep (kMaxTapeBytes), else every run draws its own.
+    if (!first.empty() && !second.empty()) {
+      constexpr double kMaxTapeBytes = 256.0 * 1024 * 1024;
+      std::size_t noisy = 0;
+      for (const SignalSpec* g :
+           {&shared.input_disturbance, &shared.measurement, &shared.reference}) {
+        noisy += !(g->noises.empty() && g->shaped.empty());
+      }
+      std::set<std::uint64_t> seeds;
+      for (const Lane& l : first) seeds.insert(specs[l.point].seed);
+      const double bytes = static_cast<double>(seeds.size()) * static_cast<double>(noisy) *
+                           static_cast<double>(shared.ticks) * sizeof(double);
+      if (noisy > 0 && bytes <= kMaxTapeBytes) {
+        if (tape_pool.size() < seeds.size()) tape_pool.resize(seeds.size());
+        std::size_t j = 0;
+        for (const std::uint64_t seed : seeds) {
+          batch::NoiseTape& t = tape_pool[j++];
+          t.seed = seed;
+          for (std::vector<double>& v : t.signal) v.clear();
+          tape_of_seed[seed] = &t;
         }
       }
     }

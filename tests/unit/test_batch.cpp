@@ -121,6 +121,63 @@ TEST(Batch, SmlcRunsMatchSimulateBitForBit) {
   EXPECT_EQ(ok, 11) << "the loops of this test are stable: a divergence means a broken setup";
 }
 
+// Noise kept between two batches (BatchSpec::tapes, a sweep's two passes): the first batch's
+// runs record their seed's noisy signals, the second's read them; both give simulate()'s bits.
+// A tape that is read is what the run sees (one changed value changes that run alone); a tape
+// of another seed, or one left incomplete by a group that stopped early, is not read.
+TEST(Batch, NoiseTapesAreRecordedOnceAndReadBack) {
+  BatchSpec a = base_spec(3000);
+  a.measurement.noises.push_back({0.02, smlc::sim::kMeasurementNoiseStream});
+  a.input_disturbance.noises.push_back({1e-4, smlc::sim::kInputNoiseStream});
+  std::vector<smlc::batch::NoiseTape> tapes(3);
+  for (int i = 0; i < 5; ++i) {  // seeds 40, 40, 41, 41, 42: the second of a seed draws
+    RunSpec r;
+    r.plant = vcm(1.0 + 0.02 * i, 1.0);
+    r.controller = pd_controller(1.0 + 0.03 * i, 0.0);
+    r.seed = 40 + static_cast<std::uint64_t>(i / 2);
+    tapes[static_cast<std::size_t>(i / 2)].seed = r.seed;
+    a.runs.push_back(r);
+    a.tapes.push_back(&tapes[static_cast<std::size_t>(i / 2)]);
+  }
+  EXPECT_EQ(expect_same_as_simulate(a), 5);
+  for (const auto& t : tapes) {
+    EXPECT_EQ(t.signal[0].size(), 3000u) << "the input disturbance draws noise: recorded";
+    EXPECT_EQ(t.signal[1].size(), 3000u) << "the measurement draws noise: recorded";
+    EXPECT_TRUE(t.signal[2].empty()) << "the reference draws none: not kept";
+  }
+  BatchSpec b = a;  // the second batch: SMLC runs of the same seeds read the tapes
+  b.runs.clear();
+  b.tapes.clear();
+  for (int i = 0; i < 7; ++i) {
+    RunSpec r;
+    r.plant = vcm(1.0, 1.0 + 0.03 * (i % 3 - 1));
+    r.controller = smlc_controller(1.0 + 0.05 * i, 0.08);
+    r.seed = 40 + static_cast<std::uint64_t>(i % 3);
+    b.runs.push_back(r);
+    b.tapes.push_back(&tapes[static_cast<std::size_t>(i % 3)]);
+  }
+  EXPECT_EQ(expect_same_as_simulate(b), 7);
+  // The runs read the tape: a changed measurement value at tick 1000 of seed 41's tape changes
+  // the runs of seed 41 (1 and 4) from that tick on, and no other run.
+  const smlc::batch::BatchResult before = smlc::batch::run_batch(b);
+  const double kept = tapes[1].signal[1][1000];
+  tapes[1].signal[1][1000] = kept + 0.5;
+  const smlc::batch::BatchResult after = smlc::batch::run_batch(b);
+  for (std::size_t i = 0; i < b.runs.size(); ++i) {
+    const long at = first_difference(after.runs[i].e_um, before.runs[i].e_um);
+    EXPECT_EQ(at, i % 3 == 1 ? 1001 : -1) << "run " << i;  // e[k] is q[k]: the change shows next
+  }
+  tapes[1].signal[1][1000] = kept;
+  // A tape of another seed is not read, and an incomplete one is neither read nor extended.
+  tapes[0].seed = 99;
+  tapes[2].signal[1].resize(1500);
+  EXPECT_EQ(expect_same_as_simulate(b), 7);
+  EXPECT_EQ(tapes[2].signal[1].size(), 1500u);
+  // One tape per run or none.
+  b.tapes.pop_back();
+  EXPECT_THROW((void)smlc::batch::run_batch(b), std::invalid_argument);
+}
+
 // PD runs with an actuator limit that binds, a quantiser and a sensor delay; plus SMLC runs
 // of two structures (N differs) in the same batch: they form separate lane groups.
 TEST(Batch, PdAndMixedStructuresMatchSimulate) {

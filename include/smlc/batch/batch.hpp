@@ -25,6 +25,7 @@
 /// What the batch does not do (use simulate()): events, nonlinear plants, an initial state,
 /// per-period metrics, more than one controller per run.
 /// Real-time: no (setup allocates); the inner loop never allocates.
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -65,6 +66,16 @@ struct LaneBlock {
   std::span<const double> u_a;   ///< command after the actuator limit
 };
 
+/// A run's noise kept for another batch of the same signals (BatchSpec::tapes): the values of
+/// its seed's input disturbance, measurement and reference from tick 0, for those of the three
+/// that draw noise (a signal without noise is the same for every seed and is not kept). A
+/// tape is valid only for batches with the same signals, sample rate and run length; it is
+/// used only by runs of its seed.
+struct NoiseTape {
+  std::uint64_t seed = 0;
+  std::array<std::vector<double>, 3> signal;  ///< input disturbance, measurement, reference
+};
+
 struct BatchSpec {
   double sample_rate_hz = 100e3;  ///< controller rate fs, Hz
   std::int64_t ticks = 0;         ///< run length in controller samples (> 0)
@@ -91,6 +102,14 @@ struct BatchSpec {
   /// run's lane group (the calls of one run come from one thread, in tick order; different
   /// runs' calls may come from different threads at once).
   std::function<void(const LaneBlock&)> on_block;
+  /// Optional, empty or one per run (null: none): the noise of run i's seed kept between
+  /// batches, so that a second batch of the same seeds does not draw it again (a sweep's
+  /// baselines and its other controllers). For each signal that draws noise, a run whose tape
+  /// has its seed and holds `ticks` values reads them instead of drawing; else the first run of
+  /// the batch with that tape, when the tape's seed is the run's and its signal is empty,
+  /// records what it draws (all ticks, or until its lane group stops); the others draw. The
+  /// results are the same bits either way. Not thread-safe across batches run at once.
+  std::vector<NoiseTape*> tapes;
 };
 
 /// Result of one run: the fields of sim::ControllerResult that the batch computes, with the
