@@ -56,7 +56,7 @@ struct LanePack {
 };
 
 // Whether a signal is the same for every seed: no noise (shaped noise draws from the seed too).
-bool seed_free(const SignalSpec& spec) { return spec.noises.empty() && spec.shaped.empty(); }
+bool seed_free(const SignalSpec& spec) { return !spec.draws_noise(); }
 
 // Per-lane generators of one signal. A signal without noise is the same for every seed: it is
 // generated once for the group, by a copy of the batch's generator `shared` (its tables built
@@ -71,7 +71,7 @@ struct LaneSignal {
   std::array<int, W> source{};  // the generator of each lane (-1: its tape)
   std::array<const double*, W> replay{};
   std::array<std::vector<double>*, W> record{};
-  bool taped = false;  // some lane reads a tape
+  bool broadcast = false;  // one generator serves every lane (none reads a tape)
   std::int64_t pos = 0;
   std::vector<double> buf;
   bool zero = false;
@@ -85,6 +85,7 @@ struct LaneSignal {
     if (shared != nullptr) {
       zero = shared->empty();
       if (!zero) gen.push_back(*shared);
+      broadcast = true;
       return;
     }
     const bool one = seed_free(spec);
@@ -93,7 +94,6 @@ struct LaneSignal {
       if (!one && replay_from[static_cast<std::size_t>(l)] != nullptr) {
         source[static_cast<std::size_t>(l)] = -1;
         replay[static_cast<std::size_t>(l)] = replay_from[static_cast<std::size_t>(l)];
-        taped = true;
         continue;
       }
       if (!one) record[static_cast<std::size_t>(l)] = record_into[static_cast<std::size_t>(l)];
@@ -107,6 +107,8 @@ struct LaneSignal {
       seed_of[gen.size()] = seed;
       gen.emplace_back(spec, fs, seed, name);
     }
+    broadcast = gen.size() == 1 &&
+                std::all_of(replay.begin(), replay.end(), [](const double* t) { return !t; });
   }
   void fill(std::int64_t n, L<W>* out) {
     const auto sz = static_cast<std::size_t>(n);
@@ -116,20 +118,16 @@ struct LaneSignal {
       written = true;
       return;
     }
-    if (gen.size() == 1 && !taped) {
-      gen[0].fill(std::span<double>(buf.data(), sz));
-      for (std::size_t i = 0; i < sz; ++i) out[i] = L<W>(buf[i]);
-      for (std::vector<double>* r : record) {
-        if (r != nullptr) r->insert(r->end(), buf.data(), buf.data() + sz);
-      }
-      pos += n;
-      return;
-    }
     for (std::size_t g = 0; g < gen.size(); ++g) {
       gen[g].fill(std::span<double>(buf.data(), sz));
+      if (broadcast) {
+        for (std::size_t i = 0; i < sz; ++i) out[i] = L<W>(buf[i]);
+      }
       for (int l = 0; l < W; ++l) {
         if (source[static_cast<std::size_t>(l)] != static_cast<int>(g)) continue;
-        for (std::size_t i = 0; i < sz; ++i) out[i].set(l, buf[i]);
+        if (!broadcast) {
+          for (std::size_t i = 0; i < sz; ++i) out[i].set(l, buf[i]);
+        }
         if (std::vector<double>* r = record[static_cast<std::size_t>(l)]) {
           r->insert(r->end(), buf.data(), buf.data() + sz);
         }

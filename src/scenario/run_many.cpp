@@ -298,7 +298,7 @@ ManyOutput run_scenarios(const std::vector<Scenario>& scenarios, const ManyOptio
       std::size_t noisy = 0;
       for (const SignalSpec* g :
            {&shared.input_disturbance, &shared.measurement, &shared.reference}) {
-        noisy += !(g->noises.empty() && g->shaped.empty());
+        noisy += g->draws_noise();
       }
       std::set<std::uint64_t> seeds;
       for (const Lane& l : first) seeds.insert(specs[l.point].seed);

@@ -103,6 +103,9 @@ struct SignalSpec {
     return sinusoids.empty() && runouts.empty() && noises.empty() && sector_tables.empty() &&
            shaped.empty();
   }
+  /// Whether the signal draws from its seed (white or shaped noise): else it is the same for
+  /// every seed.
+  [[nodiscard]] bool draws_noise() const noexcept { return !noises.empty() || !shaped.empty(); }
   [[nodiscard]] int periodic_count() const noexcept {
     return static_cast<int>(sinusoids.size() + runouts.size());
   }
