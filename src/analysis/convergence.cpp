@@ -994,6 +994,10 @@ ExactCheck exact_check(const ConvergenceInputs& in) {
                         ? std::min(in.feedback_states, model->states())
                         : model->states();
     Eigen::EigenSolver<Matrix> es(model->a_matrix().topLeftCorner(nfb, nfb), false);
+    if (nfb > 0 && es.info() != Eigen::Success) {
+      throw std::runtime_error(
+          "convergence analysis: Eigen's EigenSolver did not converge on the feedback loop's A");
+    }
     const double rho_a = nfb > 0 ? std::abs(dominant(es.eigenvalues())) : 0.0;
     out.feedback_factor_per_period = std::pow(rho_a, static_cast<double>(w.p) * inv_m);
   }
@@ -1022,9 +1026,26 @@ ExactCheck exact_check(const ConvergenceInputs& in) {
                   " over P = " + std::to_string(w.p) + " samples");
     }
     const Matrix m = map.dense(in);
-    Eigen::EigenSolver<Matrix> es(m, false);
-    out.dominant_eigenvalue = dominant(es.eigenvalues());
     out.method = "dense";
+    // A map whose entries left the double range has no eigenvalues to compute: Eigen's solver
+    // on it returns whatever its workspace held (seen: 0, 1e57, 1e88 for one configuration,
+    // changing with the heap; a factor 0 read as "converges"), so it is not called.
+    if (!m.allFinite()) {
+      out.converged = false;
+      out.accuracy = "the period map M over P = " + std::to_string(w.p) +
+                     " samples overflows the double range (the loop grows by more than 1e308 "
+                     "over the window from some state): rho(M) not computed";
+      out.rho_window = out.factor_per_period = std::numeric_limits<double>::quiet_NaN();
+      return out;
+    }
+    Eigen::EigenSolver<Matrix> es(m, false);
+    if (es.info() != Eigen::Success) {
+      out.converged = false;
+      out.accuracy = "Eigen's EigenSolver did not converge on the period map: rho unknown";
+      out.rho_window = out.factor_per_period = std::numeric_limits<double>::quiet_NaN();
+      return out;
+    }
+    out.dominant_eigenvalue = dominant(es.eigenvalues());
     out.accuracy = "all eigenvalues of M (Eigen's EigenSolver): rounding only";
   } else {
     say(in, "convergence analysis: Arnoldi (Spectra) on the period map of dimension " +
@@ -1048,6 +1069,10 @@ ExactCheck exact_check(const ConvergenceInputs& in) {
   }
   out.rho_window = std::abs(out.dominant_eigenvalue);
   out.factor_per_period = std::pow(out.rho_window, inv_m);
+  if (!std::isfinite(out.factor_per_period)) {
+    out.converged = false;
+    out.accuracy += "; the dominant eigenvalue is not finite: rho unknown";
+  }
   return out;
 }
 

@@ -125,6 +125,27 @@ TEST(Convergence, VerdictsAndHints) {
   EXPECT_EQ(analyze_convergence(inputs(25, 8.0)).verdict, Verdict::kDiverges);
 }
 
+// At natural gain 830 (the example scenario at K_L = 40) the loop grows beyond 1e308 over the
+// 5000-sample window, so M's entries are infinite. Eigen's solver on such a matrix returned
+// whatever its workspace held: a sweep printed factors of 0, 1e57 and 1e88 for this point,
+// changing with the heap. A factor of 0 would even have been read as "converges".
+TEST(Convergence, AnOverflowingPeriodMapGivesNoFactorAndNoVerdict) {
+  ConvergenceInputs in = inputs(25, 830.0);
+  in.method = EigenMethod::kDense;
+  const ConvergenceReport r = analyze_convergence(in);
+  EXPECT_FALSE(r.exact.converged);
+  EXPECT_TRUE(std::isnan(r.exact.factor_per_period)) << r.exact.factor_per_period;
+  EXPECT_NE(r.exact.accuracy.find("overflows the double range"), std::string::npos)
+      << r.exact.accuracy;
+  EXPECT_EQ(r.verdict, Verdict::kUndetermined);
+  // Below the overflow the same dense path still gives a finite, divergent factor.
+  ConvergenceInputs high = inputs(25, 280.0);
+  high.method = EigenMethod::kDense;
+  const ConvergenceReport h = analyze_convergence(high);
+  EXPECT_TRUE(h.exact.converged);
+  EXPECT_EQ(h.verdict, Verdict::kDiverges);
+  EXPECT_GT(h.exact.factor_per_period, 1e50);
+}
 TEST(Convergence, ValidationNamesTheProblem) {
   ConvergenceInputs in = inputs(1, 1.0);
   in.sample_rate_hz = 50e3;  // plant discretised at 100 kHz
