@@ -715,16 +715,7 @@ BatchResult run_batch(const BatchSpec& spec) {
   std::map<std::string, std::size_t> first_with;
   for (std::size_t i = 0; i < spec.runs.size(); ++i) {
     const StateSpace& p = spec.runs[i].plant;
-    std::string key;
-    for (const Matrix* m : {&p.A(), &p.B(), &p.C(), &p.D()}) {
-      const Eigen::Index dims[2] = {m->rows(), m->cols()};
-      key.append(reinterpret_cast<const char*>(dims), sizeof dims);
-      key.append(reinterpret_cast<const char*>(m->data()),
-                 static_cast<std::size_t>(m->size()) * sizeof(double));
-    }
-    const double dt = p.dt();
-    key.append(reinterpret_cast<const char*>(&dt), sizeof dt);
-    const auto [it, fresh] = first_with.emplace(std::move(key), i);
+    const auto [it, fresh] = first_with.emplace(realisation_key(p), i);
     if (fresh) {
       modal_ok[i] = modal_form(p, forms[i]).ok ? 1 : 0;
     } else {

@@ -200,6 +200,7 @@ SignalGenerator::SignalGenerator(const SignalSpec& spec, double fs, std::uint64_
         z.g[i] = m.gamma[i] * r.gain;
         z.c[i] = m.c[i];
       }
+      z.stream_id = r.stream_id;
       z.normal.seed(derive_seed(seed, r.stream_id));
       resonators_.push_back(z);
     }
@@ -207,9 +208,17 @@ SignalGenerator::SignalGenerator(const SignalSpec& spec, double fs, std::uint64_
   for (const auto& n : spec.noises) {
     Noise z;
     z.std_dev = n.std_dev;
+    z.stream_id = n.stream_id;
     z.normal.seed(derive_seed(seed, n.stream_id));
     noise_.push_back(z);
   }
+}
+
+SignalGenerator SignalGenerator::with_seed(std::uint64_t seed) const {
+  SignalGenerator g = *this;
+  for (Resonator& z : g.resonators_) z.normal.seed(derive_seed(seed, z.stream_id));
+  for (Noise& z : g.noise_) z.normal.seed(derive_seed(seed, z.stream_id));
+  return g;
 }
 
 double SignalGenerator::waveform_rational(const Periodic& c, std::uint64_t r) noexcept {

@@ -240,4 +240,17 @@ ModalReport modal_form(const Matrix& a, const Matrix& b, const Matrix& c,
 
 template ModalReport modal_form<8>(const Matrix&, const Matrix&, const Matrix&, ModalForm<8>&);
 
+std::string realisation_key(const StateSpace& sys) {
+  std::string key;
+  for (const Matrix* m : {&sys.A(), &sys.B(), &sys.C(), &sys.D()}) {
+    const Eigen::Index dims[2] = {m->rows(), m->cols()};
+    key.append(reinterpret_cast<const char*>(dims), sizeof dims);
+    key.append(reinterpret_cast<const char*>(m->data()),
+               static_cast<std::size_t>(m->size()) * sizeof(double));
+  }
+  const double dt = sys.dt();
+  key.append(reinterpret_cast<const char*>(&dt), sizeof dt);
+  return key;
+}
+
 }  // namespace smlc

@@ -1,10 +1,13 @@
 #include "smlc/sim/simulation.hpp"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
+#include <string>
 
 #include "smlc/control/validate.hpp"
 #include "smlc/kernel/peer_plugin.hpp"
@@ -176,6 +179,27 @@ std::string chain_problem(const ControllerSpec& c, double dt, int substeps) {
   return "";
 }
 
+// The z table of the last SMLC this thread set up with a table it built, offered to the next
+// SMLC's init() (which copies it only for the same sample time and a configuration with the
+// same table, SlidingModeLearningController::same_table, else builds its own): a sweep's runs
+// of one configuration on the single simulator build their table once per thread instead of
+// once per run (12 % of a 64-seed sweep on --no-batch). The copy has the built table's values,
+// so the bits of every result are the same. Tables above kMaxKeptTableEntries (8 MB) are not
+// kept, so a long run's memory is not doubled.
+constexpr std::int64_t kMaxKeptTableEntries = std::int64_t{1} << 20;
+
+void init_smlc(Smlc& controller, const SmlcConfig& config, double dt) {
+  thread_local std::optional<Smlc> kept;
+  const Smlc* from = kept ? &*kept : nullptr;
+  const bool reuse =
+      from != nullptr && from->sample_time_s() == dt && Smlc::same_table(from->config(), config);
+  (void)controller.init(config, dt, reuse ? from : nullptr);
+  if (!reuse && controller.uses_table() &&
+      controller.table_entries() <= static_cast<std::size_t>(kMaxKeptTableEntries)) {
+    kept = controller;
+  }
+}
+
 template <typename Plant>
 AnyLoop make_loop_with(const SimulationSpec& spec, const ControllerSpec& c, double dt) {
   if (c.kind == ControllerKind::kLti) {
@@ -217,7 +241,7 @@ AnyLoop make_loop_with(const SimulationSpec& spec, const ControllerSpec& c, doub
   }
   ClosedLoop<Plant, Smlc> l;
   l.plant = make_plant<Plant>(spec);
-  l.controller.init(c.smlc, dt);
+  init_smlc(l.controller, c.smlc, dt);
   l.configure(spec.sensor, spec.actuator, spec.plant.substeps, dt);
   if (c.on_start) c.on_start(l.controller);
   return l;
@@ -228,17 +252,39 @@ AnyLoop make_loop(const SimulationSpec& spec, const ControllerSpec& c, double dt
   return make_loop_with<Lti>(spec, c, dt);
 }
 
+// A fresh generator of a run's signal (slot: which of the run's signals). The last one this
+// thread built for each slot is kept, unrun, with its spec and rate: a run of the same signal
+// takes a copy with its noise streams seeded for its seed (SignalGenerator::with_seed, the same
+// samples as constructing it) instead of tabulating its waveforms again, which was 8 % of a
+// 64-seed sweep on --no-batch (the sin calls of the tables).
+SignalGenerator fresh_signal(std::size_t slot, const SignalSpec& spec, double fs,
+                             std::uint64_t seed, const char* name) {
+  struct Kept {
+    SignalSpec spec;
+    double fs = 0;
+    std::optional<SignalGenerator> generator;
+  };
+  thread_local std::array<Kept, 4> kept;
+  Kept& k = kept[slot];
+  if (k.generator && k.fs == fs && k.spec == spec) return k.generator->with_seed(seed);
+  SignalGenerator g(spec, fs, seed, name);  // throws on a bad spec, before anything is kept
+  k.generator = g;
+  k.spec = spec;
+  k.fs = fs;
+  return g;
+}
+
 // One pass over the run for the loops given; fills their results.
 void run_pass(const SimulationSpec& spec, std::vector<LoopRun>& runs,
               std::vector<ControllerResult>& results) {
   const double fs = spec.sample_rate_hz;
-  SignalGenerator gin(spec.input_disturbance, fs, spec.seed, "input_disturbance");
-  SignalGenerator gmeas(spec.measurement, fs, spec.seed, "measurement");
-  SignalGenerator gref(spec.reference, fs, spec.seed, "reference");
+  SignalGenerator gin = fresh_signal(0, spec.input_disturbance, fs, spec.seed, "input_disturbance");
+  SignalGenerator gmeas = fresh_signal(1, spec.measurement, fs, spec.seed, "measurement");
+  SignalGenerator gref = fresh_signal(2, spec.reference, fs, spec.seed, "reference");
   const int sub = spec.plant.substeps;
   const bool has_fast = !spec.fast_input.empty();
   SignalGenerator gfast;
-  if (has_fast) gfast = SignalGenerator(spec.fast_input, fs * sub, spec.seed, "fast_input");
+  if (has_fast) gfast = fresh_signal(3, spec.fast_input, fs * sub, spec.seed, "fast_input");
   std::vector<double> fast(has_fast ? static_cast<std::size_t>(kBlock * sub) : 0);
   std::vector<SimEvent> events = spec.events;
   std::stable_sort(events.begin(), events.end(),
@@ -379,8 +425,21 @@ bool starts_with(const std::string& s, const char* p) { return s.rfind(p, 0) == 
 bool init_lti_plant(LtiPlant<16>& plant, const StateSpace& sys, bool prefer_modal) {
   if (!plant.init(sys.A(), sys.B(), sys.C(), sys.D())) return false;
   if (!prefer_modal) return true;
-  LtiPlant<16>::Form form;
-  if (modal_form(sys, form).ok) (void)plant.use_modal(form);
+  // The modal form of the last plant this thread set up, kept with its realisation's bits: a
+  // sweep's runs of one plant on the single simulator compute it once per thread, not once
+  // per loop (the same form, so the same bits).
+  struct Kept {
+    std::string key;
+    LtiPlant<16>::Form form;
+    bool ok = false;
+  };
+  thread_local Kept kept;
+  std::string key = realisation_key(sys);
+  if (key != kept.key) {
+    kept.ok = modal_form(sys, kept.form).ok;
+    kept.key = std::move(key);
+  }
+  if (kept.ok) (void)plant.use_modal(kept.form);
   return true;
 }
 

@@ -130,6 +130,42 @@ TEST(Disturbance, SameSeedSameBitsOtherSeedOtherBits) {
   EXPECT_NE(0, std::memcmp(a.data(), c.data(), a.size() * sizeof(double)));
 }
 
+// with_seed: the generator built for one seed, re-seeded, draws what the generator built for
+// the other seed draws (every component kind: tabulated and fixed-point sinusoids, runout,
+// white and shaped noise), bit for bit; and re-seeding a generator that has run restarts its
+// noise only.
+TEST(Disturbance, WithSeedIsTheGeneratorConstructedWithThatSeed) {
+  SignalSpec spec;
+  spec.sinusoids.push_back(eq23_disturbance(60.0));
+  spec.sinusoids.push_back(eq23_disturbance(61.2345678));  // fixed point: no small rational
+  spec.runouts.push_back({120.0, {0.0, 1.0, 0.5, -0.25}});
+  spec.noises.push_back({0.005, 1});
+  spec.noises.push_back({0.002, 7});
+  spec.shaped.push_back({{{2500.0, 0.05, 0.01, 3}, {7000.0, 0.02, 0.003, 4}}});
+  constexpr double kRate = 100e3;
+  const SignalGenerator built(spec, kRate, 11, "test");
+  for (const std::uint64_t seed : {11u, 12u, 999u}) {
+    SignalGenerator expected(spec, kRate, seed, "test");
+    SignalGenerator got = built.with_seed(seed);
+    std::vector<double> a(3001), b(3001);
+    expected.fill(a);
+    got.fill(b);
+    EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double))) << seed;
+  }
+  // After 100 samples: the periodic parts continue, the noise restarts from the new seed.
+  SignalSpec periodic = spec;
+  periodic.noises.clear();
+  periodic.shaped.clear();
+  SignalGenerator ran(periodic, kRate, 11, "test");
+  std::vector<double> skip(100), a(500), b(500);
+  ran.fill(skip);
+  SignalGenerator again = ran.with_seed(5);
+  ran.fill(a);
+  again.fill(b);
+  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double)));
+  EXPECT_EQ(again.position(), 600);
+}
+
 TEST(Disturbance, Eq23MatchesItsFormulaTabulatedAndFixedPoint) {
   // 60 Hz at 100 kHz is tabulated (fs/f0 = 5000/3); 61.2345678 Hz has no small rational form
   // and runs from the fixed-point phase. Tolerance: the phase is exact to 2^-53 period in both,

@@ -7,6 +7,8 @@
 #include <complex>
 #include <cstring>
 #include <numbers>
+#include <thread>
+#include <vector>
 
 #include "smlc/lti/lti.hpp"
 #include "smlc/plant/vcm.hpp"
@@ -74,6 +76,43 @@ TEST(Sim, SameSeedSameBits) {
   s.seed = 1235;
   const SimulationResult c = simulate(s);
   EXPECT_FALSE(same_bits(a.controllers[0].trace.e_um, c.controllers[0].trace.e_um));
+}
+
+// The simulator keeps, per thread, the last SMLC z table, plant modal form and signal
+// generators it built, for the next run of the same configuration. A run after runs of other
+// configurations on this thread must give the bits of the same run on a fresh thread (nothing
+// kept): each variation below changes what one of the kept things depends on.
+TEST(Sim, RunsAfterOtherConfigurationsGiveTheBitsOfAFreshThread) {
+  SimulationSpec base = vcm_spec(8000);
+  base.controllers.push_back(smlc_spec(25, 1.0));
+  base.input_disturbance.noises.push_back({0.005, kInputNoiseStream});
+  base.measurement.noises.push_back({0.01, kMeasurementNoiseStream});
+  base.seed = 77;
+  std::vector<SimulationSpec> specs(6, base);
+  specs[1].controllers[1] = smlc_spec(30, 1.0);  // another z table (N)
+  specs[2].controllers[1].smlc.sp_s = 1.5 * specs[2].controllers[1].smlc.period_s / 25;  // sp
+  VcmParameters p;
+  p.gain *= 1.01;
+  specs[3].plant.discrete = vcm_discrete(kFs, p);                    // another modal form
+  specs[4].input_disturbance.sinusoids[0] = eq23_disturbance(55.0);  // another waveform table
+  specs[5].seed = 78;  // other noise streams, the same tables
+  const auto run = [](const SimulationSpec& s) {
+    std::vector<double> e;
+    for (const ControllerResult& c : simulate(s).controllers) {
+      e.insert(e.end(), c.trace.e_um.begin(), c.trace.e_um.end());
+    }
+    return e;
+  };
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    std::vector<double> fresh;
+    std::thread([&] { fresh = run(specs[i]); }).join();
+    // This thread last ran every other configuration, then this one's predecessor.
+    for (std::size_t j = 0; j < specs.size(); ++j) {
+      if (j != i) (void)run(specs[j]);
+    }
+    EXPECT_TRUE(same_bits(run(specs[i]), fresh)) << "configuration " << i;
+    EXPECT_TRUE(same_bits(run(specs[i]), fresh)) << "configuration " << i << ", twice";
+  }
 }
 
 TEST(Sim, DivergenceByBoundStopsOnlyThatController) {

@@ -145,6 +145,13 @@ class SignalGenerator {
   /// frequency not in (0, fs/(2 max order)).
   bool set_frequency(int index, double f0_hz) noexcept;
 
+  /// A copy whose noise streams (white and shaped) restart from `seed`; the periodic
+  /// components, tables, filter states and position are copied as they are. On a generator
+  /// that has not run, it is the generator constructed with `seed`, without building its
+  /// tables again (the single simulator keeps one per thread for a sweep's runs).
+  /// Real-time: no (copies the tables).
+  [[nodiscard]] SignalGenerator with_seed(std::uint64_t seed) const;
+
   [[nodiscard]] std::int64_t position() const noexcept { return k_; }
   [[nodiscard]] bool empty() const noexcept {
     return periodic_.empty() && noise_.empty() && tables_.empty() && resonators_.empty();
@@ -167,6 +174,7 @@ class SignalGenerator {
   };
   struct Noise {
     double std_dev = 0.0;
+    std::uint64_t stream_id = 0;
     PortableNormal normal;
   };
   struct Table {
@@ -179,6 +187,7 @@ class SignalGenerator {
     double g[2] = {0, 0};
     double c[2] = {0, 0};
     double x[2] = {0, 0};
+    std::uint64_t stream_id = 0;
     PortableNormal normal;
   };
 

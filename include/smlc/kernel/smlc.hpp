@@ -336,6 +336,8 @@ class SlidingModeLearningController {
   [[nodiscard]] double sample_time_s() const noexcept { return dt_; }
   [[nodiscard]] int active_count() const noexcept { return active_; }
   [[nodiscard]] bool uses_table() const noexcept { return use_table_; }
+  /// Entries of the z table (phases per window x active count; 0 without a table).
+  [[nodiscard]] std::size_t table_entries() const noexcept { return table_.size(); }
   [[nodiscard]] double phase_fraction() const noexcept { return clock_.fraction(); }
 
  private:

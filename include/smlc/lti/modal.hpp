@@ -34,6 +34,11 @@ inline ModalReport modal_form(const StateSpace& sys, ModalForm<8>& out) {
   return modal_form<8>(sys.A(), sys.B(), sys.C(), out);
 }
 
+/// The bits of a realisation: its matrices' sizes and entries and its sample time, as bytes.
+/// Two systems with the same key have the same modal form (a sweep runs one plant in many
+/// runs; the batch and the simulator compute its form once).
+std::string realisation_key(const StateSpace& sys);
+
 extern template ModalReport modal_form<8>(const Matrix&, const Matrix&, const Matrix&,
                                           ModalForm<8>&);
 
