@@ -239,9 +239,17 @@ struct ClosedLoop {
   /// input e held); the actuator limit applies to each. Without it, u[k] is held over the
   /// substeps (ZOH at the controller rate).
   TickValues tick(double d, double n, double ref, const double* fast = nullptr) noexcept {
+    return tick_with(d, n, ref, fast, [this](double e) { return controller.step(e); });
+  }
+
+  /// tick() with the controller's step given (run_block passes the SMLC's step_fixed, its
+  /// dispatch taken once per block: the same code as step() takes, so the same bits).
+  template <typename Step>
+  [[gnu::always_inline]] inline TickValues tick_with(double d, double n, double ref,
+                                                     const double* fast, Step&& step) noexcept {
     const double q = plant.output();
     const double y = measure(q + n);
-    const StepResult<double> r = controller.step(y - ref);
+    const StepResult<double> r = step(y - ref);
     double u = r.u;
     if (limit_a > 0) u = std::clamp(u, -limit_a, limit_a);
     const double applied = u + d;
@@ -301,14 +309,16 @@ struct BlockOutputs {
 /// values (tick i's at fast + i substeps). Stops at the first diverged tick; returns the
 /// number of ticks completed (those whose values are valid; a diverged tick is not counted).
 /// Real-time: yes.
-template <PlantModel Plant, ControllerModel Controller>
-std::int64_t run_block(ClosedLoop<Plant, Controller>& loop, std::int64_t k0, std::int64_t n,
+namespace detail {
+
+// run_block's ticks with the controller's step given.
+template <PlantModel Plant, ControllerModel Controller, typename Step>
+std::int64_t run_ticks(ClosedLoop<Plant, Controller>& loop, std::int64_t k0, std::int64_t n,
                        const double* d, const double* meas, const double* ref, BlockOutputs& out,
-                       const double* fast = nullptr) noexcept {
-  if (!loop.running) return 0;
+                       const double* fast, Step step) noexcept {
   for (std::int64_t i = 0; i < n; ++i) {
-    const TickValues v = loop.tick(d ? d[i] : 0.0, meas ? meas[i] : 0.0, ref ? ref[i] : 0.0,
-                                   fast ? fast + i * loop.substeps : nullptr);
+    const TickValues v = loop.tick_with(d ? d[i] : 0.0, meas ? meas[i] : 0.0, ref ? ref[i] : 0.0,
+                                        fast ? fast + i * loop.substeps : nullptr, step);
     if (!loop.check(v, k0 + i)) return i;
     if (out.e_um) out.e_um[i] = v.e_um;
     if (out.u_a) out.u_a[i] = v.u_a;
@@ -319,6 +329,49 @@ std::int64_t run_block(ClosedLoop<Plant, Controller>& loop, std::int64_t k0, std
     out.saturated += v.status == StepStatus::kSaturated;
   }
   return n;
+}
+
+// The SMLC's table path with K active functions and the plain law, stepped without step()'s
+// dispatch (it cannot change within a block: only init() and change_period() change it).
+template <int K, PlantModel Plant, ControllerModel Controller>
+std::int64_t run_fixed(ClosedLoop<Plant, Controller>& loop, std::int64_t k0, std::int64_t n,
+                       const double* d, const double* meas, const double* ref, BlockOutputs& out,
+                       const double* fast) noexcept {
+  Controller& c = loop.controller;
+  return run_ticks(loop, k0, n, d, meas, ref, out, fast,
+                   [&c](double e) { return c.template step_fixed<K, true>(e); });
+}
+
+}  // namespace detail
+
+template <PlantModel Plant, ControllerModel Controller>
+std::int64_t run_block(ClosedLoop<Plant, Controller>& loop, std::int64_t k0, std::int64_t n,
+                       const double* d, const double* meas, const double* ref, BlockOutputs& out,
+                       const double* fast = nullptr) noexcept {
+  if (!loop.running) return 0;
+  if constexpr (requires(Controller & c) {
+                  c.fixed_active();
+                  c.plain_law();
+                  c.template step_fixed<1, true>(0.0);
+                }) {
+    if (loop.controller.plain_law()) {
+      switch (loop.controller.fixed_active()) {
+        case 1:
+          return detail::run_fixed<1>(loop, k0, n, d, meas, ref, out, fast);
+        case 2:
+          return detail::run_fixed<2>(loop, k0, n, d, meas, ref, out, fast);
+        case 3:
+          return detail::run_fixed<3>(loop, k0, n, d, meas, ref, out, fast);
+        case 4:
+          return detail::run_fixed<4>(loop, k0, n, d, meas, ref, out, fast);
+        default:  // wider windows and the closed form: step()'s own dispatch
+          break;
+      }
+    }
+  }
+  Controller& c = loop.controller;
+  return detail::run_ticks(loop, k0, n, d, meas, ref, out, fast,
+                           [&c](double e) { return c.step(e); });
 }
 
 }  // namespace smlc::sim
