@@ -6,6 +6,8 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "../lti/detail.hpp"
+
 namespace smlc::analysis {
 
 namespace {
@@ -56,7 +58,7 @@ AfcPrediction predict_afc(const AfcConfig& c, double fs, const StateSpace& g) {
   a.topRightCorner(ng, nf) = g.B() * cf;
   a.bottomLeftCorner(nf, ng) = bf * g.C();
   a.bottomRightCorner(nf, nf) = af + dg * bf * cf;
-  const Eigen::VectorXcd ev = Eigen::EigenSolver<Matrix>(a, false).eigenvalues();
+  const Eigen::VectorXcd ev = detail::eigenvalues(a, "afc: the closed loop's spectral radius");
   AfcPrediction out;
   for (Eigen::Index i = 0; i < ev.size(); ++i)
     out.spectral_radius = std::max(out.spectral_radius, std::abs(ev(i)));

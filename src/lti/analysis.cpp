@@ -89,7 +89,7 @@ ComplexVector poles(const StateSpace& sys) {
   if (sys.nstates() == 0) return ComplexVector(0);
   const Vector s = detail::balance_scaling(sys.A());
   const Matrix a = s.cwiseInverse().asDiagonal() * sys.A() * s.asDiagonal();
-  return Eigen::EigenSolver<Matrix>(a, false).eigenvalues();
+  return detail::eigenvalues(a, "poles");
 }
 
 ComplexVector roots(const Vector& poly) {
@@ -108,7 +108,7 @@ ComplexVector roots(const Vector& poly) {
     for (Eigen::Index i = 1; i < n; ++i) comp(i, i - 1) = 1.0;
     const Vector s = detail::balance_scaling(comp);
     const Matrix cb = s.cwiseInverse().asDiagonal() * comp * s.asDiagonal();
-    r.head(n) = Eigen::EigenSolver<Matrix>(cb, false).eigenvalues();
+    r.head(n) = detail::eigenvalues(cb, "roots");
   }
   return r;
 }
@@ -129,7 +129,7 @@ ComplexVector zeros(const StateSpace& sys) {
   Eigen::FullPivLU<Matrix> dlu(sys.D());
   if (dlu.isInvertible()) {
     // Zeros of a system with an invertible feedthrough: eig(A - B D^-1 C).
-    return Eigen::EigenSolver<Matrix>(a - b * dlu.solve(c), false).eigenvalues();
+    return detail::eigenvalues(a - b * dlu.solve(c), "zeros");
   }
   // Rosenbrock pencil [[A B],[C D]] - lambda [[I 0],[0 0]]: its finite generalised eigenvalues.
   Matrix pa(n + m, n + m);

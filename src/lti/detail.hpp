@@ -39,6 +39,11 @@ double common_dt(const std::string& where, const TransferFunction& a, const Tran
 /// d^-1 M d balanced.
 Vector balance_scaling(const Matrix& m);
 
+/// The eigenvalues of a square matrix (Eigen's EigenSolver). Throws std::runtime_error naming
+/// `where` when the matrix is not finite or the iteration does not converge: Eigen then returns
+/// whatever its workspace held, which must never be read as a result.
+ComplexVector eigenvalues(const Matrix& a, const std::string& where);
+
 /// Polynomials, highest power first.
 Vector polymul(const Vector& a, const Vector& b);
 Vector polyadd(const Vector& a, const Vector& b);

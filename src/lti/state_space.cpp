@@ -58,6 +58,17 @@ double common_dt(const std::string& where, const TransferFunction& a, const Tran
        ": both systems must have the same sample time (0 = continuous)");
 }
 
+ComplexVector eigenvalues(const Matrix& a, const std::string& where) {
+  if (!a.allFinite()) {
+    throw std::runtime_error(where + ": the matrix has non-finite entries (overflow)");
+  }
+  const Eigen::EigenSolver<Matrix> es(a, false);
+  if (es.info() != Eigen::Success) {
+    throw std::runtime_error(where + ": the eigenvalue iteration did not converge");
+  }
+  return es.eigenvalues();
+}
+
 Vector balance_scaling(const Matrix& m_in) {
   const Eigen::Index n = m_in.rows();
   Matrix m = m_in;
@@ -398,9 +409,9 @@ TransferFunction tf(const StateSpace& sys, int input, int output) {
   const Matrix a = s.cwiseInverse().asDiagonal() * sys.A() * s.asDiagonal();
   const Vector b = s.cwiseInverse().asDiagonal() * sys.B().col(input);
   const Eigen::RowVectorXd c = sys.C().row(output) * s.asDiagonal();
-  const Vector den = detail::poly_from_roots(Eigen::EigenSolver<Matrix>(a, false).eigenvalues());
+  const Vector den = detail::poly_from_roots(detail::eigenvalues(a, "ss2tf: poles"));
   const Matrix abc = a - b * c;
-  const Vector pz = detail::poly_from_roots(Eigen::EigenSolver<Matrix>(abc, false).eigenvalues());
+  const Vector pz = detail::poly_from_roots(detail::eigenvalues(abc, "ss2tf: zeros"));
   Vector num = pz - den + d * den;
   num(0) = d;  // the monic leading terms cancel exactly
   return TransferFunction(num, den, sys.dt());

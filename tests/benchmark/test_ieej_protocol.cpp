@@ -94,6 +94,15 @@ TEST(IeejProtocol, FloquetFactorPredictsDivergence) {
   EXPECT_FALSE(m.stable) << "factor " << f << " but RPEpp " << m.rpe_pp_pct;
 }
 
+// Far beyond the stable range the monodromy matrix overflows: no factor (-1, printed "-"),
+// not whatever Eigen's solver left in its workspace (the convergence analysis' failure of
+// the same kind gave factors that changed from run to run, docs/convergence.md).
+TEST(IeejProtocol, FloquetFactorOfAnOverflowingMonodromyIsNone) {
+  PlugInConfig p = tuned_plugin();
+  p.KL = 1e200;
+  EXPECT_EQ(plugin_floquet_factor(ieej_case(1), p), -1.0);
+}
+
 // Bit for bit, two doubles (NaN equal to NaN of the same bits).
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 

@@ -263,6 +263,17 @@ TEST(Delay, DiscreteDelayIsAShiftRegister) {
   EXPECT_EQ(discrete_delay(0, 1e-3).D()(0, 0), 1.0);
 }
 
+// A polynomial whose companion matrix overflows (leading 1e-300, next 1e300): an error naming
+// roots, not eigenvalues read from Eigen's workspace.
+TEST(Lti, RootsOfAnOverflowingCompanionMatrixIsAnError) {
+  try {
+    (void)roots(vec({1e-300, 1e300, 1}));
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("roots"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Analysis, PolesZerosDcGain) {
   const StateSpace g = ss(tf(vec({1, 2}), vec({1, 4, 3})));  // (s+2)/((s+1)(s+3))
   const ComplexVector z = zeros(g);

@@ -127,7 +127,8 @@ struct Regressor {
 
 /// The exact period-to-period factor of the learning loop on case m: the spectral radius of the
 /// monodromy matrix over one revolution of the linear periodic closed loop (Ts-equivalent
-/// plant and notches, PID, N coefficients, lead, leakage). < 1: converges.
+/// plant and notches, PID, N coefficients, lead, leakage). < 1: converges. -1 (no factor) when
+/// the monodromy matrix leaves the double range or its eigenvalues do not converge.
 [[nodiscard]] double plugin_floquet_factor(const IeejModel& m, const PlugInConfig& p);
 
 // --- the time-domain protocol ---------------------------------------------------------------
