@@ -304,11 +304,6 @@ struct BlockOutputs {
   std::int64_t saturated = 0;               ///< ticks the kernel reported kSaturated
 };
 
-/// Runs ticks k0 .. k0 + n - 1 of one loop on block inputs d, meas (n values each; either may
-/// be null for zeros) and ref (null: q_d = 0); fast: null, or n x substeps plant-rate input
-/// values (tick i's at fast + i substeps). Stops at the first diverged tick; returns the
-/// number of ticks completed (those whose values are valid; a diverged tick is not counted).
-/// Real-time: yes.
 namespace detail {
 
 // run_block's ticks with the controller's step given.
@@ -344,6 +339,12 @@ std::int64_t run_fixed(ClosedLoop<Plant, Controller>& loop, std::int64_t k0, std
 
 }  // namespace detail
 
+/// Runs ticks k0 .. k0 + n - 1 of one loop on block inputs d, meas (n values each; either may
+/// be null for zeros) and ref (null: q_d = 0); fast: null, or n x substeps plant-rate input
+/// values (tick i's at fast + i substeps). Stops at the first diverged tick; returns the
+/// number of ticks completed (those whose values are valid; a diverged tick is not counted).
+/// Real-time: yes.
+/// The SMLC's dispatch on its active count is taken once per block, not per tick.
 template <PlantModel Plant, ControllerModel Controller>
 std::int64_t run_block(ClosedLoop<Plant, Controller>& loop, std::int64_t k0, std::int64_t n,
                        const double* d, const double* meas, const double* ref, BlockOutputs& out,
