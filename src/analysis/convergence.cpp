@@ -18,6 +18,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "../lti/detail.hpp"
 #include "smlc/control/validate.hpp"
 #include "smlc/kernel/phase_clock.hpp"
 
@@ -993,12 +994,12 @@ ExactCheck exact_check(const ConvergenceInputs& in) {
     const int nfb = in.learning_loop && in.feedback_states > 0
                         ? std::min(in.feedback_states, model->states())
                         : model->states();
-    Eigen::EigenSolver<Matrix> es(model->a_matrix().topLeftCorner(nfb, nfb), false);
-    if (nfb > 0 && es.info() != Eigen::Success) {
-      throw std::runtime_error(
-          "convergence analysis: Eigen's EigenSolver did not converge on the feedback loop's A");
-    }
-    const double rho_a = nfb > 0 ? std::abs(dominant(es.eigenvalues())) : 0.0;
+    const double rho_a =
+        nfb > 0
+            ? std::abs(dominant(smlc::detail::eigenvalues(model->a_matrix().topLeftCorner(nfb, nfb),
+                                                          "convergence analysis: the feedback "
+                                                          "loop's A")))
+            : 0.0;
     out.feedback_factor_per_period = std::pow(rho_a, static_cast<double>(w.p) * inv_m);
   }
   if (sm && sm->ok()) {
@@ -1028,24 +1029,20 @@ ExactCheck exact_check(const ConvergenceInputs& in) {
     const Matrix m = map.dense(in);
     out.method = "dense";
     // A map whose entries left the double range has no eigenvalues to compute: Eigen's solver
-    // on it returns whatever its workspace held (seen: 0, 1e57, 1e88 for one configuration,
-    // changing with the heap; a factor 0 read as "converges"), so it is not called.
-    if (!m.allFinite()) {
+    // on it returned whatever its workspace held (seen: 0, 1e57, 1e88 for one configuration,
+    // changing with the heap; a factor 0 read as "converges").
+    const std::optional<ComplexVector> ev = smlc::detail::try_eigenvalues(m);
+    if (!ev) {
       out.converged = false;
-      out.accuracy = "the period map M over P = " + std::to_string(w.p) +
-                     " samples overflows the double range (the loop grows by more than 1e308 "
-                     "over the window from some state): rho(M) not computed";
+      out.accuracy = m.allFinite()
+                         ? "Eigen's EigenSolver did not converge on the period map: rho unknown"
+                         : "the period map M over P = " + std::to_string(w.p) +
+                               " samples overflows the double range (the loop grows by more "
+                               "than 1e308 over the window from some state): rho(M) not computed";
       out.rho_window = out.factor_per_period = std::numeric_limits<double>::quiet_NaN();
       return out;
     }
-    Eigen::EigenSolver<Matrix> es(m, false);
-    if (es.info() != Eigen::Success) {
-      out.converged = false;
-      out.accuracy = "Eigen's EigenSolver did not converge on the period map: rho unknown";
-      out.rho_window = out.factor_per_period = std::numeric_limits<double>::quiet_NaN();
-      return out;
-    }
-    out.dominant_eigenvalue = dominant(es.eigenvalues());
+    out.dominant_eigenvalue = dominant(*ev);
     out.accuracy = "all eigenvalues of M (Eigen's EigenSolver): rounding only";
   } else {
     say(in, "convergence analysis: Arnoldi (Spectra) on the period map of dimension " +

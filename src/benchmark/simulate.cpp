@@ -10,6 +10,7 @@
 #include <span>
 #include <stdexcept>
 
+#include "../lti/detail.hpp"
 #include "case_loop.hpp"
 #include "smlc/batch/batch.hpp"
 #include "smlc/benchmark/ieej.hpp"
@@ -137,12 +138,10 @@ double plugin_floquet_factor(const IeejModel& m, const PlugInConfig& p) {
       mono.row(i) += kl_dt * z * up - leak_dt * z * mono.row(i);
     }
   }
-  // Far beyond the divergence limit the monodromy matrix leaves the double range; Eigen's
-  // solver on it (or one that does not converge) returns its workspace: no factor then.
-  if (!mono.allFinite()) return -1.0;
-  const Eigen::EigenSolver<Matrix> es(mono, false);
-  if (es.info() != Eigen::Success) return -1.0;
-  return es.eigenvalues().cwiseAbs().maxCoeff();
+  // Far beyond the divergence limit the monodromy matrix leaves the double range (or the
+  // eigenvalues do not converge): no factor then.
+  const std::optional<ComplexVector> ev = smlc::detail::try_eigenvalues(mono);
+  return ev ? ev->cwiseAbs().maxCoeff() : -1.0;
 }
 
 namespace {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -39,9 +40,11 @@ double common_dt(const std::string& where, const TransferFunction& a, const Tran
 /// d^-1 M d balanced.
 Vector balance_scaling(const Matrix& m);
 
-/// The eigenvalues of a square matrix (Eigen's EigenSolver). Throws std::runtime_error naming
-/// `where` when the matrix is not finite or the iteration does not converge: Eigen then returns
-/// whatever its workspace held, which must never be read as a result.
+/// The eigenvalues of a square matrix (Eigen's EigenSolver), or nullopt when the matrix is not
+/// finite or the iteration does not converge: Eigen then returns whatever its workspace held,
+/// which must never be read as a result.
+std::optional<ComplexVector> try_eigenvalues(const Matrix& a);
+/// try_eigenvalues, or std::runtime_error naming `where` (and whether the matrix overflowed).
 ComplexVector eigenvalues(const Matrix& a, const std::string& where);
 
 /// Polynomials, highest power first.

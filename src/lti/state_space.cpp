@@ -58,15 +58,21 @@ double common_dt(const std::string& where, const TransferFunction& a, const Tran
        ": both systems must have the same sample time (0 = continuous)");
 }
 
-ComplexVector eigenvalues(const Matrix& a, const std::string& where) {
-  if (!a.allFinite()) {
-    throw std::runtime_error(where + ": the matrix has non-finite entries (overflow)");
-  }
+std::optional<ComplexVector> try_eigenvalues(const Matrix& a) {
+  if (!a.allFinite()) return std::nullopt;
   const Eigen::EigenSolver<Matrix> es(a, false);
-  if (es.info() != Eigen::Success) {
-    throw std::runtime_error(where + ": the eigenvalue iteration did not converge");
-  }
+  if (es.info() != Eigen::Success) return std::nullopt;
   return es.eigenvalues();
+}
+
+ComplexVector eigenvalues(const Matrix& a, const std::string& where) {
+  std::optional<ComplexVector> ev = try_eigenvalues(a);
+  if (!ev) {
+    throw std::runtime_error(where + (a.allFinite()
+                                          ? ": the eigenvalue iteration did not converge"
+                                          : ": the matrix has non-finite entries (overflow)"));
+  }
+  return std::move(*ev);
 }
 
 Vector balance_scaling(const Matrix& m_in) {

@@ -180,8 +180,8 @@ std::string chain_problem(const ControllerSpec& c, double dt, int substeps) {
 }
 
 // The z table of the last SMLC this thread set up with a table it built, offered to the next
-// SMLC's init() (which copies it only for the same sample time and a configuration with the
-// same table, SlidingModeLearningController::same_table, else builds its own): a sweep's runs
+// SMLC's init() when it serves that configuration (SlidingModeLearningController::table_serves:
+// the same sample time and the same table, else init() builds its own): a sweep's runs
 // of one configuration on the single simulator build their table once per thread instead of
 // once per run (12 % of a 64-seed sweep on --no-batch). The copy has the built table's values,
 // so the bits of every result are the same. Tables above kMaxKeptTableEntries (8 MB) are not
@@ -190,10 +190,8 @@ constexpr std::int64_t kMaxKeptTableEntries = std::int64_t{1} << 20;
 
 void init_smlc(Smlc& controller, const SmlcConfig& config, double dt) {
   thread_local std::optional<Smlc> kept;
-  const Smlc* from = kept ? &*kept : nullptr;
-  const bool reuse =
-      from != nullptr && from->sample_time_s() == dt && Smlc::same_table(from->config(), config);
-  (void)controller.init(config, dt, reuse ? from : nullptr);
+  const bool reuse = kept && kept->table_serves(config, dt);
+  (void)controller.init(config, dt, reuse ? &*kept : nullptr);
   if (!reuse && controller.uses_table() &&
       controller.table_entries() <= static_cast<std::size_t>(kMaxKeptTableEntries)) {
     kept = controller;

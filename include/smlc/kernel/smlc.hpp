@@ -153,8 +153,7 @@ class SlidingModeLearningController {
       z_now_.assign(static_cast<std::size_t>(n_), Value(0));
       z_lag_.assign(static_cast<std::size_t>(n_), Value(0));
     }
-    if (table_from != nullptr && table_from != this && table_from->use_table_ &&
-        table_from->dt_ == dt_ && same_table(table_from->cfg_, cfg_)) {
+    if (table_from != nullptr && table_from != this && table_from->table_serves(cfg_, dt_)) {
       table_ = table_from->table_;
       row_first_ = table_from->row_first_;
       use_table_ = true;
@@ -336,6 +335,11 @@ class SlidingModeLearningController {
   [[nodiscard]] double sample_time_s() const noexcept { return dt_; }
   [[nodiscard]] int active_count() const noexcept { return active_; }
   [[nodiscard]] bool uses_table() const noexcept { return use_table_; }
+  /// Whether init(config, sample_time_s, this) copies this controller's z table (it is on one,
+  /// for the same sample time and a configuration with the same table). Real-time: yes.
+  [[nodiscard]] bool table_serves(const SmlcConfig& config, double sample_time_s) const noexcept {
+    return use_table_ && dt_ == sample_time_s && same_table(cfg_, config);
+  }
   /// Entries of the z table (phases per window x active count; 0 without a table).
   [[nodiscard]] std::size_t table_entries() const noexcept { return table_.size(); }
   [[nodiscard]] double phase_fraction() const noexcept { return clock_.fraction(); }
